@@ -1,0 +1,100 @@
+"""Write files so that a reader never sees half of one.
+
+:class:`OutputSet` collects the files of one run under temporary names in their target
+folder and renames them all at the end; if anything fails first, the temporaries are
+removed and nothing is left behind.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from types import TracebackType
+
+from hallsnap.errors import InputFileError
+
+__all__ = ["OutputSet", "write_atomic"]
+
+
+def check_readable(path: str | os.PathLike[str], what: str) -> Path:
+    """Return ``path`` as a Path if it is a readable regular file, else raise a clear error."""
+    p = Path(path)
+    if not p.exists():
+        raise InputFileError(f"{p}: {what} file not found")
+    if p.is_dir():
+        raise InputFileError(f"{p}: expected a {what} file, got a directory")
+    return p
+
+
+class OutputSet:
+    """Stage output files and publish them together.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> with OutputSet(folder) as out:
+    ...     out.path("a.txt").write_text("hello")
+    5
+    >>> sorted(p.name for p in folder.iterdir())
+    ['a.txt']
+    """
+
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
+        self.folder = Path(folder)
+        self._staged: dict[Path, Path] = {}
+        self._created = False
+
+    def __enter__(self) -> OutputSet:
+        if self.folder.exists() and not self.folder.is_dir():
+            raise InputFileError(f"{self.folder}: expected an output directory, got a file")
+        self._created = not self.folder.exists()
+        self.folder.mkdir(parents=True, exist_ok=True)
+        return self
+
+    def path(self, name: str) -> Path:
+        """A temporary path to write ``name`` to; it is renamed on success."""
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.folder)
+        os.close(fd)
+        self._staged[self.folder / name] = Path(tmp)
+        return Path(tmp)
+
+    def discard(self, name: str) -> None:
+        """Drop a staged file: it will not be published."""
+        self._staged.pop(self.folder / name).unlink(missing_ok=True)
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            mode = _file_mode()
+            for final, tmp in self._staged.items():
+                tmp.chmod(mode)  # mkstemp makes 0600; published files follow the umask
+                tmp.replace(final)
+        else:
+            for tmp in self._staged.values():
+                tmp.unlink(missing_ok=True)
+            if self._created and not any(self.folder.iterdir()):
+                self.folder.rmdir()
+
+    @property
+    def written(self) -> list[Path]:
+        """The final paths of the staged files."""
+        return list(self._staged)
+
+
+def _file_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def write_atomic(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    target = Path(path)
+    with OutputSet(target.parent if str(target.parent) else Path()) as out:
+        out.path(target.name).write_bytes(data)

@@ -1,0 +1,89 @@
+"""A snap's outputs: ``summary.json``, ``path.csv`` and ``path.geojson``.
+
+- ``summary.json``: the method, the metric, the intersections in order (the start first,
+  those passed straight through included), the score, and one record per segment with its
+  times, the run it was snapped to and the corrections the snap needed.
+- ``path.csv``: ``t,x,y,theta``, one row per odometry sample (metres, radians).
+- ``path.geojson``: the path as a LineString (metres in the map frame, with the time of
+  each vertex) and the intersections passed as Points.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.errors import OdometryError
+from hallsnap.io.atomic import check_readable, write_atomic
+from hallsnap.io.textfmt import format_csv
+from hallsnap.map import HallwayMap
+from hallsnap.path import Path
+from hallsnap.snap.result import SnapResult
+
+__all__ = ["path_geojson", "read_path_csv", "summary_dict", "write_path_csv"]
+
+
+def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
+    """The ``summary.json`` document for a snap."""
+    ids = hmap.ids
+    return {
+        "method": result.method,
+        "metric": result.metric,
+        "map": hmap.name,
+        "start": {"intersection": ids[result.start.node],
+                  "x": float(result.start.xy_m[0]), "y": float(result.start.xy_m[1]),
+                  "heading_deg": float(np.degrees(result.start.heading_rad))},
+        "intersections": [ids[i] for i in result.intersections],
+        "score": result.score,
+        "segments": [
+            {"index": s.segment.index, "t_start": s.segment.t_start, "t_end": s.segment.t_end,
+             "from": ids[s.nodes[0]], "to": ids[s.nodes[-1]],
+             "via": [ids[i] for i in s.nodes[1:-1]],
+             "dM": s.segment.length_m, "dR": s.segment.turn_rad, "hM": s.hm_m, "hR": s.hr_rad,
+             "motion_error": s.motion_error, "rotation_error_rad": s.rotation_error_rad,
+             "cost": s.cost}
+            for s in result.segments
+        ],
+    }
+
+
+def write_path_csv(path: str | os.PathLike[str], poses: Path) -> None:
+    """Write ``t,x,y,theta`` (microseconds, 0.1 mm, microradians)."""
+    columns = [(poses.t, 6), (poses.x, 4), (poses.y, 4), (poses.theta, 6)]
+    write_atomic(path, format_csv(["t", "x", "y", "theta"], columns))
+
+
+def read_path_csv(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], ...]:
+    """Read a ``path.csv`` back as arrays ``(t, x, y, theta)``."""
+    p = check_readable(path, "path")
+    try:
+        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as err:
+        raise OdometryError(f"{p}: expected a path CSV with columns t,x,y,theta: {err}") from err
+    if data.shape[1] != 4:
+        raise OdometryError(f"{p}: expected 4 columns t,x,y,theta, got {data.shape[1]}")
+    return tuple(np.ascontiguousarray(c) for c in data.T)
+
+
+def path_geojson(hmap: HallwayMap, result: SnapResult, poses: Path) -> dict[str, Any]:
+    """The path as a GeoJSON FeatureCollection (coordinates in metres, map frame)."""
+    line = {
+        "type": "Feature",
+        "properties": {"kind": "path", "method": result.method, "metric": result.metric,
+                       "units": "m", "times": poses.vertices_t.round(6).tolist()},
+        "geometry": {"type": "LineString",
+                     "coordinates": poses.vertices_xy_m.round(4).tolist()},
+    }
+    seen: list[int] = []
+    for i in result.intersections:
+        if i not in seen:
+            seen.append(i)
+    points = [{"type": "Feature",
+               "properties": {"kind": "intersection", "id": hmap.ids[i],
+                              "order": [k for k, j in enumerate(result.intersections) if j == i]},
+               "geometry": {"type": "Point", "coordinates": hmap.xy_m[i].tolist()}}
+              for i in seen]
+    return {"type": "FeatureCollection", "features": [line, *points]}

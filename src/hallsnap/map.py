@@ -1,0 +1,384 @@
+"""Hallway maps: intersections joined by straight hallways (paper, section 4.1).
+
+A :class:`HallwayMap` holds intersection points (metres, in the map frame) and the
+straight hallways between them.  Snapping needs, from every intersection, the places a
+straight trajectory segment can end: the neighbours, and also every intersection reached
+by going *straight through* one or more intersections without turning (the paper's
+Fig. 3 weighs hallway (0, 5) against (0, 10) from the same start).  :meth:`HallwayMap.moves`
+enumerates those straight runs once, as flat arrays a search can index.
+
+Examples
+--------
+>>> from hallsnap import HallwayMap
+>>> hmap = HallwayMap.from_records(
+...     [("A", 0.0, 0.0), ("B", 0.0, 5.0), ("C", 0.0, 10.0), ("D", 5.0, 5.0)],
+...     [("A", "B"), ("B", "C"), ("B", "D")],
+... )
+>>> moves = hmap.moves()
+>>> sorted(hmap.ids[e] for e in moves.end[moves.starting_at(hmap.index_of("A"))])
+['B', 'C']
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.errors import MapError
+from hallsnap.geometry import wrap_angle
+
+__all__ = ["HallwayMap", "Moves", "PoseOnHallway"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+MIN_HALLWAY_M = 1e-3
+
+
+A = TypeVar("A", bound=NDArray[Any])
+
+
+def _readonly(a: A) -> A:
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Moves:
+    """Every straight run from every intersection, as flat arrays.
+
+    A *move* leaves intersection ``start`` along one hallway and ends at ``end``,
+    possibly passing straight through intersections on the way (each bend at most the
+    map's straight-through tolerance).  Moves are sorted by ``start``; use
+    :meth:`starting_at` to get the moves leaving one intersection.
+
+    Attributes
+    ----------
+    start, end : ndarray of int, shape (k,)
+        Intersection indices where the move begins and ends.
+    second : ndarray of int, shape (k,)
+        The intersection at the far end of the move's first hallway.
+    heading_out_rad : ndarray, shape (k,)
+        Direction of the first hallway of the move (where the device heads after its turn).
+    heading_in_rad : ndarray, shape (k,)
+        Direction of the last hallway (the device's heading on arrival).
+    length_m : ndarray, shape (k,)
+        Length along the hallways.
+    nodes : tuple of tuple of int
+        The intersections of each move in order, ``start`` and ``end`` included.
+    offsets : ndarray of int, shape (n + 1,)
+        ``offsets[i]:offsets[i + 1]`` are the moves leaving intersection ``i``.
+    """
+
+    start: IntArray
+    end: IntArray
+    second: IntArray
+    heading_out_rad: FloatArray
+    heading_in_rad: FloatArray
+    length_m: FloatArray
+    nodes: tuple[tuple[int, ...], ...]
+    offsets: IntArray
+
+    def starting_at(self, node: int) -> IntArray:
+        """Indices of the moves that leave intersection ``node``."""
+        return np.arange(self.offsets[node], self.offsets[node + 1], dtype=np.int64)
+
+    def __len__(self) -> int:
+        return int(self.start.size)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PoseOnHallway:
+    """Where a pose lies on the map: on hallway ``behind``→``ahead``, ``offset_m`` from ``behind``.
+
+    Attributes
+    ----------
+    behind, ahead : int
+        Intersection indices of the hallway's ends, ordered along the pose's heading.
+    offset_m : float
+        Distance from ``behind`` to the projection of the pose on the hallway.
+    distance_m : float
+        Distance from the pose to the hallway.
+    xy_m : ndarray, shape (2,)
+        The projected position.
+    """
+
+    behind: int
+    ahead: int
+    offset_m: float
+    distance_m: float
+    xy_m: FloatArray
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class HallwayMap:
+    """Intersections (id, x, y in metres) joined by straight hallways.
+
+    Build one with :meth:`from_records` or a loader in :mod:`hallsnap.io`; the
+    constructor validates its arrays and makes them read-only.
+
+    Parameters
+    ----------
+    ids : tuple of str
+        Intersection ids, unique.
+    xy_m : ndarray, shape (n, 2)
+        Intersection positions in metres.
+    hallways : ndarray of int, shape (m, 2)
+        Pairs of intersection indices, one row per hallway, undirected.
+    name : str, optional
+        A label for plots and reports.
+
+    Raises
+    ------
+    MapError
+        No intersections or hallways, duplicate ids, non-finite coordinates, an index out
+        of range, a self-loop, a zero-length or duplicate hallway.
+    """
+
+    ids: tuple[str, ...]
+    xy_m: FloatArray
+    hallways: IntArray
+    name: str = ""
+    _index: dict[str, int] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        xy = np.array(self.xy_m, dtype=np.float64, copy=True)
+        edges = np.array(self.hallways, dtype=np.int64, copy=True).reshape(-1, 2)
+        _check_points(self.ids, xy)
+        _check_hallways(self.ids, xy, edges)
+        object.__setattr__(self, "xy_m", _readonly(xy))
+        object.__setattr__(self, "hallways", _readonly(edges))
+        object.__setattr__(self, "_index", {k: i for i, k in enumerate(self.ids)})
+
+    @classmethod
+    def from_records(
+        cls,
+        intersections: Iterable[tuple[str | int, float, float]],
+        hallways: Iterable[tuple[str | int, str | int]],
+        *,
+        name: str = "",
+    ) -> HallwayMap:
+        """Build a map from ``(id, x, y)`` rows and ``(id, id)`` hallway pairs.
+
+        Integer ids are turned into strings.
+
+        Examples
+        --------
+        >>> hmap = HallwayMap.from_records([(1, 0, 0), (2, 10, 0)], [(1, 2)], name="corridor")
+        >>> hmap.ids, hmap.hallway_lengths_m().tolist()
+        (('1', '2'), [10.0])
+        """
+        rows = [(str(i), float(x), float(y)) for i, x, y in intersections]
+        ids = tuple(r[0] for r in rows)
+        xy = np.array([(r[1], r[2]) for r in rows], dtype=np.float64).reshape(-1, 2)
+        _check_points(ids, xy)
+        index = {k: i for i, k in enumerate(ids)}
+        pairs = []
+        for n, (a, b) in enumerate(hallways):
+            for end in (a, b):
+                if str(end) not in index:
+                    raise MapError(f"hallway {n}: unknown intersection id {str(end)!r}")
+            pairs.append((index[str(a)], index[str(b)]))
+        return cls(ids, xy, np.array(pairs, dtype=np.int64).reshape(-1, 2), name=name)
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def index_of(self, node_id: str | int) -> int:
+        """Index of intersection ``node_id``.
+
+        Raises
+        ------
+        MapError
+            If the map has no such intersection.
+        """
+        try:
+            return self._index[str(node_id)]
+        except KeyError:
+            shown = ", ".join(self.ids[:8]) + (", ..." if len(self.ids) > 8 else "")
+            raise MapError(
+                f"unknown intersection {str(node_id)!r}; the map has: {shown}"
+            ) from None
+
+    def hallway_lengths_m(self) -> FloatArray:
+        """Length of every hallway, shape (m,)."""
+        d = self.xy_m[self.hallways[:, 1]] - self.xy_m[self.hallways[:, 0]]
+        return np.hypot(d[:, 0], d[:, 1])
+
+    def headings_from(self, node: int) -> FloatArray:
+        """Directions (rad) of the hallways leaving intersection ``node``."""
+        a, b = self.hallways[:, 0], self.hallways[:, 1]
+        other = np.concatenate([b[a == node], a[b == node]])
+        d = self.xy_m[other] - self.xy_m[node]
+        return np.asarray(np.arctan2(d[:, 1], d[:, 0]), dtype=np.float64)
+
+    def moves(self, *, straight_tolerance_deg: float = 10.0) -> Moves:
+        """Enumerate every straight run from every intersection.
+
+        A run follows one hallway, then keeps going through an intersection into a
+        hallway whose direction differs by at most ``straight_tolerance_deg`` from the one
+        it arrived on, and so on; every intersection it reaches is a candidate end.
+
+        Parameters
+        ----------
+        straight_tolerance_deg : float, keyword-only
+            Largest bend, in degrees, still counted as going straight through.
+
+        Returns
+        -------
+        Moves
+        """
+        if not 0.0 <= straight_tolerance_deg < 90.0:
+            raise MapError(
+                "straight_tolerance_deg: expected a value in [0, 90), "
+                f"got {straight_tolerance_deg}"
+            )
+        return _enumerate_moves(self, np.radians(straight_tolerance_deg))
+
+    def locate_pose(self, x_m: float, y_m: float, heading_rad: float) -> PoseOnHallway:
+        """Project a pose onto the hallway it most plausibly lies on.
+
+        Hallways more than 45 degrees off the heading are not considered; among the rest
+        the nearest wins.  The hallway's ends are ordered along the heading.
+
+        Raises
+        ------
+        MapError
+            If no hallway runs within 45 degrees of the heading.
+
+        Examples
+        --------
+        >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 10, 0)], [("A", "B")])
+        >>> p = hmap.locate_pose(3.0, 0.4, 3.1)
+        >>> hmap.ids[p.behind], hmap.ids[p.ahead], round(p.offset_m, 2), round(p.distance_m, 2)
+        ('B', 'A', 7.0, 0.4)
+        """
+        a = self.xy_m[self.hallways[:, 0]]
+        b = self.xy_m[self.hallways[:, 1]]
+        d = b - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        u = np.clip(((x_m - a[:, 0]) * d[:, 0] + (y_m - a[:, 1]) * d[:, 1]) / length**2, 0, 1)
+        proj = a + u[:, None] * d
+        dist = np.hypot(proj[:, 0] - x_m, proj[:, 1] - y_m)
+        off = np.abs(wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - heading_rad))
+        aligned = (off <= np.pi / 4) | (off >= 3 * np.pi / 4)
+        if not aligned.any():
+            raise MapError(
+                f"no hallway runs within 45 degrees of heading {np.degrees(heading_rad):.1f}"
+            )
+        k = int(np.argmin(np.where(aligned, dist, np.inf)))
+        forward = off[k] <= np.pi / 4
+        i, j = (int(self.hallways[k, 0]), int(self.hallways[k, 1]))
+        behind, ahead = (i, j) if forward else (j, i)
+        offset = float(u[k] * length[k]) if forward else float((1 - u[k]) * length[k])
+        return PoseOnHallway(behind, ahead, offset, float(dist[k]), proj[k].copy())
+
+
+def _check_points(ids: Sequence[str], xy: FloatArray) -> None:
+    if len(ids) == 0:
+        raise MapError("intersections: expected at least one intersection, got none")
+    if xy.shape != (len(ids), 2):
+        raise MapError(f"intersections: expected {len(ids)} (x, y) pairs, got shape {xy.shape}")
+    seen: dict[str, int] = {}
+    for i, k in enumerate(ids):
+        if not isinstance(k, str) or not k:
+            raise MapError(f"intersection {i}: expected a non-empty string id, got {k!r}")
+        if k in seen:
+            raise MapError(f"intersection {i}: duplicate id {k!r} (first used by intersection "
+                           f"{seen[k]})")
+        seen[k] = i
+    bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
+    if bad.size:
+        raise MapError(
+            f"intersection {ids[bad[0]]!r}: expected finite x and y, got {xy[bad[0]].tolist()}"
+        )
+
+
+def _check_hallways(ids: Sequence[str], xy: FloatArray, edges: IntArray) -> None:
+    if edges.shape[0] == 0:
+        raise MapError("hallways: expected at least one hallway, got none")
+    out = np.flatnonzero(((edges < 0) | (edges >= len(ids))).any(axis=1))
+    if out.size:
+        raise MapError(f"hallway {out[0]}: intersection index out of range: {edges[out[0]]}")
+    loops = np.flatnonzero(edges[:, 0] == edges[:, 1])
+    if loops.size:
+        node = ids[edges[loops[0], 0]]
+        raise MapError(f"hallway {loops[0]}: self-loop {node!r}-{node!r}")
+    d = xy[edges[:, 1]] - xy[edges[:, 0]]
+    short = np.flatnonzero(np.hypot(d[:, 0], d[:, 1]) < MIN_HALLWAY_M)
+    if short.size:
+        i, j = edges[short[0]]
+        raise MapError(
+            f"hallway {short[0]} ({ids[i]!r}-{ids[j]!r}): expected a length of at least "
+            f"{MIN_HALLWAY_M} m, got {np.hypot(*d[short[0]]):.3g} m"
+        )
+    key = np.sort(edges, axis=1)
+    _, first, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
+    if (counts > 1).any():
+        dup = key[first[np.argmax(counts > 1)]]
+        raise MapError(f"hallways: duplicate hallway {ids[dup[0]]!r}-{ids[dup[1]]!r}")
+
+
+def _enumerate_moves(hmap: HallwayMap, tol_rad: float) -> Moves:
+    n = len(hmap)
+    adjacency: list[list[int]] = [[] for _ in range(n)]
+    for i, j in hmap.hallways.tolist():
+        adjacency[i].append(j)
+        adjacency[j].append(i)
+    xy = hmap.xy_m
+    chains: list[tuple[int, ...]] = []
+    for s in range(n):
+        for first in adjacency[s]:
+            _extend(chains, [s, first], adjacency, xy, tol_rad)
+    chains.sort(key=lambda c: c[0])
+    return _moves_from_chains(chains, xy, n)
+
+
+def _direction(xy: FloatArray, i: int, j: int) -> float:
+    return float(np.arctan2(xy[j, 1] - xy[i, 1], xy[j, 0] - xy[i, 0]))
+
+
+def _extend(
+    out: list[tuple[int, ...]],
+    chain: list[int],
+    adjacency: list[list[int]],
+    xy: FloatArray,
+    tol_rad: float,
+) -> None:
+    """Append ``chain`` and every straight continuation of it to ``out``."""
+    out.append(tuple(chain))
+    last, prev = chain[-1], chain[-2]
+    arriving = _direction(xy, prev, last)
+    for nxt in adjacency[last]:
+        if nxt in chain:
+            continue
+        bend = abs(float(wrap_angle(_direction(xy, last, nxt) - arriving)))
+        if bend <= tol_rad:
+            _extend(out, [*chain, nxt], adjacency, xy, tol_rad)
+
+
+def _moves_from_chains(chains: list[tuple[int, ...]], xy: FloatArray, n: int) -> Moves:
+    start = np.array([c[0] for c in chains], dtype=np.int64)
+    end = np.array([c[-1] for c in chains], dtype=np.int64)
+    second = np.array([c[1] for c in chains], dtype=np.int64)
+    before_end = np.array([c[-2] for c in chains], dtype=np.int64)
+    d_out = xy[second] - xy[start]
+    d_in = xy[end] - xy[before_end]
+    length = np.array(
+        [np.sum(np.hypot(*np.diff(xy[list(c)], axis=0).T)) for c in chains], dtype=np.float64
+    )
+    offsets = np.searchsorted(start, np.arange(n + 1)).astype(np.int64)
+    return Moves(
+        start=_readonly(start),
+        end=_readonly(end),
+        second=_readonly(second),
+        heading_out_rad=_readonly(np.arctan2(d_out[:, 1], d_out[:, 0])),
+        heading_in_rad=_readonly(np.arctan2(d_in[:, 1], d_in[:, 0])),
+        length_m=_readonly(length),
+        nodes=tuple(chains),
+        offsets=_readonly(offsets),
+    )

@@ -1,0 +1,118 @@
+"""A time-stamped pose on the map for every odometry sample.
+
+A snapped segment says which straight run the device followed, not where it was at each
+instant.  Each sample is placed along its segment's run in proportion to the forward
+motion travelled so far within the segment (clipped to the run), so samples taken while
+turning sit at the intersection, and a stop stays in place.  The heading is the direction
+of the hallway the sample lies on.
+
+All segments' runs are joined into one polyline with a running arc length, so the
+placement is a single vectorised interpolation over the whole log.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.map import HallwayMap
+from hallsnap.odometry import Odometry
+from hallsnap.snap.result import SnapResult
+
+__all__ = ["Path", "place_samples"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Path:
+    """Poses in the map frame, one per odometry sample.
+
+    Attributes
+    ----------
+    t, x, y, theta : ndarray, shape (n,)
+        Time (s), position (m) and heading (rad, wrapped to (-pi, pi]).
+    vertices_xy_m : ndarray, shape (k, 2)
+        The polyline the path follows (start, every intersection passed, end).
+    vertices_t : ndarray, shape (k,)
+        Time at which the path reaches each vertex.
+    """
+
+    t: FloatArray
+    x: FloatArray
+    y: FloatArray
+    theta: FloatArray
+    vertices_xy_m: FloatArray
+    vertices_t: FloatArray
+
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+
+def place_samples(
+    hmap: HallwayMap, odometry: Odometry, result: SnapResult, *, open_end: bool = False
+) -> Path:
+    """Place every odometry sample on the snapped path.
+
+    Parameters
+    ----------
+    hmap : HallwayMap
+    odometry : Odometry
+        The log the segments of ``result`` were cut from.
+    result : SnapResult
+    open_end : bool, keyword-only
+        The last segment may stop short of its run: its samples are placed by their
+        odometry distance, scaled by the median ``hM / dM`` of the other segments,
+        instead of being stretched over the whole run.
+
+    Returns
+    -------
+    Path
+    """
+    vx, vy, v_arc, seg_arc = _polyline(hmap, result)
+    fraction = _fractions(odometry, result, open_end=open_end)
+    seg_of_sample = np.repeat(np.arange(len(result.segments)),
+                              [s.segment.i_end - s.segment.i_start for s in result.segments])
+    lengths = np.diff(seg_arc)
+    arc = seg_arc[seg_of_sample] + fraction * lengths[seg_of_sample]
+    x, y = np.interp(arc, v_arc, vx), np.interp(arc, v_arc, vy)
+    piece = np.clip(np.searchsorted(v_arc, arc, side="right") - 1, 0, v_arc.size - 2)
+    piece_heading = np.arctan2(np.diff(vy), np.diff(vx))
+    vt = np.interp(v_arc, arc, odometry.t) if arc.size > 1 else np.full(v_arc.size, odometry.t[0])
+    return Path(odometry.t, x, y, piece_heading[piece], np.column_stack([vx, vy]), vt)
+
+
+def _polyline(
+    hmap: HallwayMap, result: SnapResult
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Vertices of all runs joined, their arc lengths, and each segment's start arc."""
+    points = [result.start.xy_m]
+    seg_vertex = [0]
+    for s in result.segments:
+        points.extend(hmap.xy_m[n] for n in s.nodes[1:])
+        seg_vertex.append(len(points) - 1)
+    xy = np.array(points, dtype=np.float64)
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(step)])
+    return xy[:, 0], xy[:, 1], arc, arc[seg_vertex]
+
+
+def _fractions(odometry: Odometry, result: SnapResult, *, open_end: bool) -> FloatArray:
+    """How far along its run each sample is, in [0, 1]."""
+    after = np.cumsum(odometry.dm)  # motion up to and including each sample
+    first = np.array([s.segment.i_start for s in result.segments])
+    total = np.array([s.segment.length_m for s in result.segments])
+    counts = np.diff(np.append(first, len(odometry)))
+    within = after - np.repeat(after[first] - odometry.dm[first], counts)
+    denom = np.repeat(np.where(total > 1e-9, total, np.inf), counts)
+    fraction = np.clip(within / denom, 0.0, 1.0)
+    if open_end and len(result.segments) > 1:
+        last = result.segments[-1]
+        ratios = [s.hm_m / s.segment.length_m for s in result.segments[:-1]
+                  if s.segment.length_m > 1e-9]
+        scale = float(np.median(ratios)) if ratios else 1.0
+        sl = slice(last.segment.i_start, last.segment.i_end)
+        fraction[sl] = np.clip(within[sl] * scale / last.hm_m, 0.0, 1.0)
+    return np.asarray(fraction, dtype=np.float64)

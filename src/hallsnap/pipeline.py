@@ -1,0 +1,77 @@
+"""The whole job in one call: segment an odometry log, snap it, place every sample.
+
+Examples
+--------
+>>> import numpy as np
+>>> from hallsnap import HallwayMap, snap_odometry, start_at_node, walk_odometry
+>>> hmap = HallwayMap.from_records(
+...     [("A", 0, 0), ("B", 20, 0), ("C", 20, 15), ("D", 20, -15)],
+...     [("A", "B"), ("B", "C"), ("B", "D")])
+>>> odo = walk_odometry(hmap, ["A", "B", "D"], rng=np.random.default_rng(0))
+>>> run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0))
+>>> [hmap.ids[i] for i in run.result.intersections], len(run.path) == len(odo)
+(['A', 'B', 'D'], True)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from hallsnap.map import HallwayMap
+from hallsnap.odometry import Odometry
+from hallsnap.path import Path, place_samples
+from hallsnap.segment import Segment, segment_turns
+from hallsnap.snap import Method, Metric, MetricName, SnapResult, Start, snap
+
+__all__ = ["PathMatch", "snap_odometry"]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PathMatch:
+    """Everything one snap produced.
+
+    Attributes
+    ----------
+    odometry : Odometry
+        The log that was snapped.
+    segments : tuple of Segment
+        Its straight segments.
+    result : SnapResult
+        The run chosen for each segment.
+    path : Path
+        A map pose for every odometry sample.
+    """
+
+    odometry: Odometry
+    segments: tuple[Segment, ...]
+    result: SnapResult
+    path: Path
+
+
+def snap_odometry(
+    hmap: HallwayMap,
+    odometry: Odometry,
+    starts: Sequence[Start],
+    *,
+    method: str | Method = Method.GREEDY,
+    metric: str | Metric = MetricName.RELATIVE,
+    straight_tolerance_deg: float = 10.0,
+    window_s: float = 1.5,
+    min_turn_rad: float = 0.4,
+    min_length_m: float = 0.5,
+    open_end: bool = False,
+) -> PathMatch:
+    """Segment ``odometry`` at its turns, snap the segments, and place every sample.
+
+    Keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
+    ``min_turn_rad``, ``min_length_m``), :func:`hallsnap.snap` (``method``, ``metric``,
+    ``straight_tolerance_deg``, ``open_end``) and :func:`hallsnap.place_samples`
+    (``open_end``).
+    """
+    segments = segment_turns(odometry, window_s=window_s, min_turn_rad=min_turn_rad,
+                             min_length_m=min_length_m)
+    result = snap(hmap, segments, starts, method=method, metric=metric,
+                  straight_tolerance_deg=straight_tolerance_deg, open_end=open_end)
+    path = place_samples(hmap, odometry, result, open_end=open_end)
+    return PathMatch(odometry, segments, result, path)

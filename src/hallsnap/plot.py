@@ -1,0 +1,117 @@
+"""Pictures of maps and snapped paths (needs the ``plot`` extra: ``pip install 'hallsnap[plot]'``).
+
+Every function draws onto the Axes it is given (or a new one) and returns it, so the
+pieces compose in a user's own figures.  :func:`save_report` makes the ``report.png`` of
+``hallsnap snap``: the map, the raw dead-reckoned trajectory and the snapped path, as in
+the paper's Fig. 1(e) and Fig. 5, above the corrections each snap needed.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.errors import MissingExtraError
+from hallsnap.map import HallwayMap
+from hallsnap.pipeline import PathMatch
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["plot_corrections", "plot_map", "plot_report", "plot_trajectory", "save_report"]
+
+MAX_POINTS = 20_000
+RAW_COLOUR, PATH_COLOUR, MAP_COLOUR = "#d62728", "#2ca02c", "#b0b0b0"
+
+
+def _new_axes() -> Axes:
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as err:
+        raise MissingExtraError(
+            "plotting needs matplotlib: pip install 'hallsnap[plot]'") from err
+    return plt.subplots()[1]
+
+
+def plot_map(hmap: HallwayMap, ax: Axes | None = None, *, labels: bool = True) -> Axes:
+    """Draw the hallways as thick grey lines and the intersections as dots with their ids."""
+    ax = ax or _new_axes()
+    xy = hmap.xy_m
+    segs = np.stack([xy[hmap.hallways[:, 0]], xy[hmap.hallways[:, 1]]], axis=1)
+    from matplotlib.collections import LineCollection
+
+    ax.add_collection(LineCollection(list(segs), colors=MAP_COLOUR, linewidths=6, zorder=1,
+                                     capstyle="round", label="hallways"))
+    ax.scatter(xy[:, 0], xy[:, 1], s=12, color="#606060", zorder=2)
+    if labels:
+        for k, (x, y) in zip(hmap.ids, xy.tolist(), strict=True):
+            ax.annotate(k, (x, y), xytext=(3, 3), textcoords="offset points", fontsize=6,
+                        color="#404040", zorder=5)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    return ax
+
+
+def plot_trajectory(
+    x: NDArray[np.float64], y: NDArray[np.float64], ax: Axes | None = None, **style: Any
+) -> Axes:
+    """Draw a trajectory, thinned to at most 20,000 points (the shape is kept)."""
+    ax = ax or _new_axes()
+    step = max(1, int(np.ceil(x.size / MAX_POINTS)))
+    ax.plot(x[::step], y[::step], **style)
+    return ax
+
+
+def plot_corrections(match: PathMatch, ax: Axes | None = None) -> Axes:
+    """Bars of the motion (%) and rotation (deg) corrections of every snapped segment."""
+    ax = ax or _new_axes()
+    segs = match.result.segments
+    k = np.arange(len(segs))
+    motion = [100 * s.motion_error for s in segs]
+    rotation = [np.degrees(s.rotation_error_rad) for s in segs]
+    ax.bar(k - 0.2, motion, width=0.4, color="#1f77b4", label="motion error (%)")
+    ax.bar(k + 0.2, rotation, width=0.4, color="#ff7f0e", label="rotation error (deg)")
+    ax.axhline(0, color="black", linewidth=0.5)
+    ax.set_xlabel("segment")
+    ax.set_ylabel("correction")
+    ax.legend(fontsize=7, loc="upper right")
+    return ax
+
+
+def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> Axes:
+    """The map, the dead-reckoned trajectory from the start pose, and the snapped path."""
+    ax = plot_map(hmap, ax)
+    start = match.result.start
+    x, y, _ = match.odometry.dead_reckon(float(start.xy_m[0]), float(start.xy_m[1]),
+                                         start.heading_rad)
+    plot_trajectory(x, y, ax, color=RAW_COLOUR, linewidth=1, label="dead reckoning", zorder=3)
+    v = match.path.vertices_xy_m
+    ax.plot(v[:, 0], v[:, 1], color=PATH_COLOUR, linewidth=2.5, label="snapped path", zorder=4)
+    ax.plot(*start.xy_m, marker="o", color="black", markersize=7, zorder=6, label="start",
+            linestyle="none")
+    r = match.result
+    ax.set_title(f"{hmap.name or 'map'}: {len(r.segments)} segments, {r.method}/{r.metric}, "
+                 f"score {r.score:.2f}", fontsize=9)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(fontsize=7, loc="best")
+    return ax
+
+
+def save_report(path: str | os.PathLike[str], hmap: HallwayMap, match: PathMatch) -> None:
+    """Write the report picture (PNG) to ``path``, without touching pyplot's state."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as err:
+        raise MissingExtraError(
+            "report.png needs matplotlib: pip install 'hallsnap[plot]'") from err
+    fig = Figure(figsize=(8, 9), layout="constrained")
+    top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
+    plot_report(hmap, match, top)
+    plot_corrections(match, bottom)
+    FigureCanvasAgg(fig)
+    fig.savefig(os.fspath(path), format="png", dpi=110)

@@ -1,0 +1,101 @@
+"""Costs of snapping a trajectory segment onto a candidate straight run (paper, section 4.4).
+
+A metric compares a segment ``{dM, dR}`` with a candidate run of length ``hM`` that needs
+a rotation ``hR`` from the device's current heading.  It is a plain function
+``metric(dM, dR, hM, hR) -> cost`` over broadcasting numpy arrays (smaller is better), so
+that every search shares it and new ones can be handed in.
+
+- :func:`relative_similarity`: the paper's Algorithm 2,
+  ``sqrt(((dM - hM) / hM)**2 + (dR - hR)**2)``: motion as a fraction, rotation in radians,
+  measured separately and then combined.
+- :func:`sampled_distance`: what a GPS curve-to-curve matcher would use (Fig. 3): the sum
+  of the distances from points sampled every metre along the candidate to the trajectory
+  update.  It favours short candidates, which is why the paper argues against it.
+
+Examples
+--------
+The paper's Fig. 3: from (0, 0) heading up, a segment of 10 m with 0.3 rad of rotation
+error.  The relative metric picks the 10 m hallway, the distance metric the 5 m one.
+
+>>> import numpy as np
+>>> hm = np.array([5.0, 10.0])
+>>> relative_similarity(10.0, 0.3, hm, 0.0).round(3).tolist()
+[1.044, 0.3]
+>>> sampled_distance(10.0, 0.3, hm, 0.0).round(2).tolist()
+[4.43, 16.25]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from enum import Enum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hallsnap.errors import SnapError
+from hallsnap.geometry import wrap_angle
+
+__all__ = ["METRICS", "Metric", "MetricName", "relative_similarity", "resolve_metric",
+           "sampled_distance"]
+
+Metric = Callable[[ArrayLike, ArrayLike, ArrayLike, ArrayLike], NDArray[np.float64]]
+
+
+def relative_similarity(
+    dm_m: ArrayLike, dr_rad: ArrayLike, hm_m: ArrayLike, hr_rad: ArrayLike
+) -> NDArray[np.float64]:
+    """The paper's relative similarity (Algorithm 2); 0 is a perfect match."""
+    dm, dr, hm, hr = (np.asarray(v, dtype=np.float64) for v in (dm_m, dr_rad, hm_m, hr_rad))
+    return np.asarray(np.hypot((dm - hm) / hm, wrap_angle(dr - hr)), dtype=np.float64)
+
+
+def sampled_distance(
+    dm_m: ArrayLike,
+    dr_rad: ArrayLike,
+    hm_m: ArrayLike,
+    hr_rad: ArrayLike,
+    *,
+    spacing_m: float = 1.0,
+) -> NDArray[np.float64]:
+    """Sum of distances (m) from points every ``spacing_m`` along the candidate to the segment.
+
+    Both start at the current intersection; the candidate runs along +x in its own frame
+    and the trajectory update leaves at the angle ``dR - hR`` with length ``dM``.
+    """
+    dm, dr, hm, hr = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (dm_m, dr_rad, hm_m, hr_rad))
+    )
+    count = int(np.ceil(np.max(hm) / spacing_m)) if hm.size else 0
+    steps = spacing_m * np.arange(1, count + 1)
+    s = np.minimum(steps, hm[..., None])  # the last sample sits on the candidate's end
+    used = steps < hm[..., None] + spacing_m
+    angle = wrap_angle(dr - hr)[..., None]
+    ex, ey = np.cos(angle) * dm[..., None], np.sin(angle) * dm[..., None]
+    length_sq = np.maximum(ex**2 + ey**2, 1e-12)
+    u = np.clip(s * ex / length_sq, 0.0, 1.0)
+    dist = np.hypot(s - u * ex, u * ey)
+    return np.asarray(np.where(used, dist, 0.0).sum(axis=-1), dtype=np.float64)
+
+
+class MetricName(str, Enum):
+    """The built-in metrics, by the names the CLI uses."""
+
+    RELATIVE = "relative"
+    DISTANCE = "distance"
+
+
+METRICS: dict[str, Metric] = {
+    MetricName.RELATIVE.value: relative_similarity,
+    MetricName.DISTANCE.value: sampled_distance,
+}
+
+
+def resolve_metric(metric: str | Metric) -> tuple[str, Metric]:
+    """Return ``(name, function)`` for a metric name or a metric function."""
+    if callable(metric):
+        return getattr(metric, "__name__", "custom"), metric
+    name = str(metric.value if isinstance(metric, Enum) else metric)
+    if name not in METRICS:
+        raise SnapError(f"metric: expected one of {', '.join(METRICS)}, got {name!r}")
+    return name, METRICS[name]

@@ -1,0 +1,85 @@
+"""What a search returns: one snapped run per segment, and the total score."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.geometry import wrap_angle
+from hallsnap.segment import Segment
+from hallsnap.snap.start import Start
+
+__all__ = ["SnapResult", "SnappedSegment"]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SnappedSegment:
+    """A trajectory segment and the straight run it was snapped to.
+
+    Attributes
+    ----------
+    segment : Segment
+    move : int
+        Index into the map's :class:`~hallsnap.map.Moves`.
+    nodes : tuple of int
+        Intersections of the run, from where it starts to where it ends.
+    start_xy_m : ndarray, shape (2,)
+        Where the run starts (an intersection, or the start pose on its hallway).
+    hm_m : float
+        ``hM``: length of the run from ``start_xy_m``.
+    hr_rad : float
+        ``hR``: rotation from the previous heading onto the run.
+    cost : float
+        The metric's value for this snap.
+    """
+
+    segment: Segment
+    move: int
+    nodes: tuple[int, ...]
+    start_xy_m: NDArray[np.float64]
+    hm_m: float
+    hr_rad: float
+    cost: float
+
+    @property
+    def motion_error(self) -> float:
+        """``(dM - hM) / hM``: the relative motion correction this snap needed."""
+        return (self.segment.length_m - self.hm_m) / self.hm_m
+
+    @property
+    def rotation_error_rad(self) -> float:
+        """``dR - hR``, wrapped: the rotation correction this snap needed."""
+        return float(wrap_angle(self.segment.turn_rad - self.hr_rad))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SnapResult:
+    """A snapped trajectory.
+
+    Attributes
+    ----------
+    method, metric : str
+        Names of the search and the metric.
+    start : Start
+        The start used (with ``--start NODE`` and no heading: the best of those tried).
+    segments : tuple of SnappedSegment
+        One per trajectory segment, in order.
+    score : float
+        Sum of the segments' costs.
+    """
+
+    method: str
+    metric: str
+    start: Start
+    segments: tuple[SnappedSegment, ...]
+    score: float
+
+    @property
+    def intersections(self) -> tuple[int, ...]:
+        """Intersections in order: the start, every one reached or passed straight through."""
+        out = [self.start.node]
+        for s in self.segments:
+            out.extend(s.nodes[1:])
+        return tuple(out)
