@@ -25,16 +25,26 @@ COLUMNS = [0.0, 10.0, 20.0, 32.0, 40.0, 52.0, 60.0, 72.0, 80.0]
 ROWS = [0.0, 10.0, 22.0, 30.0]
 # cross-halls missing between row r and row r + 1 at these columns (offices in between)
 MISSING = {(0, 2), (0, 5), (1, 1), (1, 3), (1, 6), (1, 7), (2, 2), (2, 4), (2, 7)}
-STUBS = [("R3C1", (10.0, 36.0)), ("R3C5", (52.0, 38.0)), ("R0C3", (32.0, -7.0)),
-         ("R0C7", (72.0, -6.0)), ("R2C8", (88.0, 22.0))]
+STUBS = [
+    ("R3C1", (10.0, 36.0)),
+    ("R3C5", (52.0, 38.0)),
+    ("R0C3", (32.0, -7.0)),
+    ("R0C7", (72.0, -6.0)),
+    ("R2C8", (88.0, 22.0)),
+]
 
 
 def office_map() -> HallwayMap:
     nodes = {f"R{r}C{c}": (x, y) for r, y in enumerate(ROWS) for c, x in enumerate(COLUMNS)}
-    halls = [(f"R{r}C{c}", f"R{r}C{c + 1}") for r in range(len(ROWS))
-             for c in range(len(COLUMNS) - 1)]
-    halls += [(f"R{r}C{c}", f"R{r + 1}C{c}") for r in range(len(ROWS) - 1)
-              for c in range(len(COLUMNS)) if (r, c) not in MISSING]
+    halls = [
+        (f"R{r}C{c}", f"R{r}C{c + 1}") for r in range(len(ROWS)) for c in range(len(COLUMNS) - 1)
+    ]
+    halls += [
+        (f"R{r}C{c}", f"R{r + 1}C{c}")
+        for r in range(len(ROWS) - 1)
+        for c in range(len(COLUMNS))
+        if (r, c) not in MISSING
+    ]
     for k, (base, xy) in enumerate(STUBS):
         nodes[f"D{k}"] = xy
         halls.append((base, f"D{k}"))
@@ -47,24 +57,44 @@ def main() -> None:
     hmap = office_map()
     rng = np.random.default_rng(20131)
     walk = random_walk(hmap, 28, rng=rng, start="R0C0")
-    noise = OdometryNoise(motion_scale=1.03, turn_scale_left=0.96, turn_scale_right=1.05,
-                          gyro_bias_rad_s=0.002, motion_noise=0.05, rotation_noise_rad=0.004,
-                          wobble_rad=0.05, wobble_period_s=3.0)
-    odo = walk_odometry(hmap, walk, rng=rng, noise=noise, rate_hz=20.0, speed_mps=1.1,
-                        speed_variation=0.2, stop_probability=0.15)
+    noise = OdometryNoise(
+        motion_scale=1.03,
+        turn_scale_left=0.96,
+        turn_scale_right=1.05,
+        gyro_bias_rad_s=0.002,
+        motion_noise=0.05,
+        rotation_noise_rad=0.004,
+        wobble_rad=0.05,
+        wobble_period_s=3.0,
+    )
+    odo = walk_odometry(
+        hmap,
+        walk,
+        rng=rng,
+        noise=noise,
+        rate_hz=20.0,
+        speed_mps=1.1,
+        speed_variation=0.2,
+        stop_probability=0.15,
+    )
     DATA.mkdir(parents=True, exist_ok=True)
     write_map_json(DATA / "office.json", hmap)
     write_odometry_csv(DATA / "demo_odometry.csv", odo)
     first = hmap.xy_m[walk[1]] - hmap.xy_m[walk[0]]
-    truth = {"map": "office.json", "odometry": "demo_odometry.csv",
-             "start": hmap.ids[walk[0]],
-             "heading_deg": float(np.degrees(np.arctan2(first[1], first[0]))),
-             "intersections": [hmap.ids[i] for i in walk],
-             "noise": {k: getattr(noise, k) for k in noise.__dataclass_fields__},
-             "seed": 20131}
+    truth = {
+        "map": "office.json",
+        "odometry": "demo_odometry.csv",
+        "start": hmap.ids[walk[0]],
+        "heading_deg": float(np.degrees(np.arctan2(first[1], first[0]))),
+        "intersections": [hmap.ids[i] for i in walk],
+        "noise": {k: getattr(noise, k) for k in noise.__dataclass_fields__},
+        "seed": 20131,
+    }
     (DATA / "demo_truth.json").write_text(json.dumps(truth, indent=1) + "\n")
-    print(f"{len(hmap)} intersections, {len(hmap.hallways)} hallways; walk of {len(walk) - 1} "
-          f"hallways, {len(odo)} samples, {odo.duration_s:.0f} s")
+    print(
+        f"{len(hmap)} intersections, {len(hmap.hallways)} hallways; walk of {len(walk) - 1} "
+        f"hallways, {len(odo)} samples, {odo.duration_s:.0f} s"
+    )
 
 
 if __name__ == "__main__":

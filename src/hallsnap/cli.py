@@ -63,7 +63,8 @@ def _positive(text: str) -> float:
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="hallsnap", description="Snap odometry onto a map of straight hallways.")
+        prog="hallsnap", description="Snap odometry onto a map of straight hallways."
+    )
     parser.add_argument("--version", action="version", version=f"hallsnap {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -72,39 +73,77 @@ def _parser() -> argparse.ArgumentParser:
     snap.add_argument("odometry", type=Path, help="odometry CSV (t,dm,dr or t,x,y,theta)")
     where = snap.add_mutually_exclusive_group(required=True)
     where.add_argument("--start", metavar="NODE", help="start intersection id")
-    where.add_argument("--start-pose", metavar="X,Y,DEG", type=_pose,
-                       help="start pose on a hallway (metres, degrees)")
-    snap.add_argument("--heading", metavar="DEG", type=_degrees,
-                      help="heading at --start (default: try every hallway, keep the best)")
+    where.add_argument(
+        "--start-pose",
+        metavar="X,Y,DEG",
+        type=_pose,
+        help="start pose on a hallway (metres, degrees)",
+    )
+    snap.add_argument(
+        "--heading",
+        metavar="DEG",
+        type=_degrees,
+        help="heading at --start (default: try every hallway, keep the best)",
+    )
     _add_snap_options(snap)
-    snap.add_argument("--out", type=Path, default=Path("hallsnap-out"), metavar="DIR",
-                      help="output folder (default: hallsnap-out)")
+    snap.add_argument(
+        "--out",
+        type=Path,
+        default=Path("hallsnap-out"),
+        metavar="DIR",
+        help="output folder (default: hallsnap-out)",
+    )
     demo = sub.add_parser("demo", help="run the whole job on the bundled office floor")
-    demo.add_argument("--out", type=Path, default=Path("hallsnap-demo"), metavar="DIR",
-                      help="output folder (default: hallsnap-demo)")
+    demo.add_argument(
+        "--out",
+        type=Path,
+        default=Path("hallsnap-demo"),
+        metavar="DIR",
+        help="output folder (default: hallsnap-demo)",
+    )
     return parser
 
 
 def _add_snap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=[m.value for m in Method], default=Method.GREEDY.value)
-    p.add_argument("--metric", choices=[m.value for m in MetricName],
-                   default=MetricName.RELATIVE.value)
-    p.add_argument("--straight-tolerance", type=_degrees, default=10.0, metavar="DEG",
-                   help="largest bend passed straight through (default 10)")
-    p.add_argument("--window", type=_positive, default=1.5, metavar="S",
-                   help="turn detection window in seconds (default 1.5)")
-    p.add_argument("--min-turn", type=_positive, default=23.0, metavar="DEG",
-                   help="windowed rotation that counts as a turn (default 23)")
-    p.add_argument("--open-end", action="store_true",
-                   help="the log may stop in the middle of a hallway")
+    p.add_argument(
+        "--metric", choices=[m.value for m in MetricName], default=MetricName.RELATIVE.value
+    )
+    p.add_argument(
+        "--straight-tolerance",
+        type=_degrees,
+        default=10.0,
+        metavar="DEG",
+        help="largest bend passed straight through (default 10)",
+    )
+    p.add_argument(
+        "--window",
+        type=_positive,
+        default=1.5,
+        metavar="S",
+        help="turn detection window in seconds (default 1.5)",
+    )
+    p.add_argument(
+        "--min-turn",
+        type=_positive,
+        default=23.0,
+        metavar="DEG",
+        help="windowed rotation that counts as a turn (default 23)",
+    )
+    p.add_argument(
+        "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
+    )
     p.add_argument("--no-plot", action="store_true", help="do not draw report.png")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 ok, 1 demo mismatch, 2 bad input)."""
     args = _parser().parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.debug else logging.WARNING,
-                        format="%(levelname)s: %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=logging.DEBUG if args.debug else logging.WARNING,
+        format="%(levelname)s: %(message)s",
+        stream=sys.stderr,
+    )
     try:
         return _demo(args) if args.command == "demo" else _snap(args)
     except HallsnapError as err:
@@ -115,8 +154,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as err:
         if args.debug:
             raise
-        print(f"error: internal error: {type(err).__name__}: {err} "
-              "(run with --debug for the traceback)", file=sys.stderr)
+        print(
+            f"error: internal error: {type(err).__name__}: {err} "
+            "(run with --debug for the traceback)",
+            file=sys.stderr,
+        )
         return 1
 
 
@@ -130,13 +172,21 @@ def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...]:
     return start_at_node(hmap, args.start, heading)
 
 
-def _run(hmap: HallwayMap, odometry_path: Path, starts: Sequence[Start],
-         args: argparse.Namespace) -> PathMatch:
+def _run(
+    hmap: HallwayMap, odometry_path: Path, starts: Sequence[Start], args: argparse.Namespace
+) -> PathMatch:
     odometry = read_odometry_csv(odometry_path)
     return snap_odometry(
-        hmap, odometry, starts, method=args.method, metric=args.metric,
-        straight_tolerance_deg=args.straight_tolerance, window_s=args.window,
-        min_turn_rad=float(np.radians(args.min_turn)), open_end=args.open_end)
+        hmap,
+        odometry,
+        starts,
+        method=args.method,
+        metric=args.metric,
+        straight_tolerance_deg=args.straight_tolerance,
+        window_s=args.window,
+        min_turn_rad=float(np.radians(args.min_turn)),
+        open_end=args.open_end,
+    )
 
 
 def _snap(args: argparse.Namespace) -> int:
@@ -177,14 +227,16 @@ def _describe(hmap: HallwayMap, match: PathMatch, written: Sequence[Path]) -> st
     motion = np.median([abs(s.motion_error) for s in r.segments]) * 100
     rotation = np.degrees(np.median([abs(s.rotation_error_rad) for s in r.segments]))
     folder = written[0].parent if written else Path()
-    return "\n".join([
-        f"snapped {len(match.odometry)} samples ({match.odometry.duration_s:.0f} s) in "
-        f"{len(r.segments)} segments onto {hmap.name or 'the map'} ({r.method}, {r.metric})",
-        f"path: {route}",
-        f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
-        f"rotation {rotation:.1f} deg",
-        f"wrote {', '.join(p.name for p in written)} in {folder}/",
-    ])
+    return "\n".join(
+        [
+            f"snapped {len(match.odometry)} samples ({match.odometry.duration_s:.0f} s) in "
+            f"{len(r.segments)} segments onto {hmap.name or 'the map'} ({r.method}, {r.metric})",
+            f"path: {route}",
+            f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
+            f"rotation {rotation:.1f} deg",
+            f"wrote {', '.join(p.name for p in written)} in {folder}/",
+        ]
+    )
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -193,8 +245,14 @@ def _demo(args: argparse.Namespace) -> int:
         hmap = read_map(map_path)
     truth = json.loads((data / "demo_truth.json").read_text())
     starts = start_at_node(hmap, truth["start"], float(np.radians(truth["heading_deg"])))
-    ns = argparse.Namespace(method="greedy", metric="relative", straight_tolerance=10.0,
-                            window=1.5, min_turn=23.0, open_end=False)
+    ns = argparse.Namespace(
+        method="greedy",
+        metric="relative",
+        straight_tolerance=10.0,
+        window=1.5,
+        min_turn=23.0,
+        open_end=False,
+    )
     with resources.as_file(data / "demo_odometry.csv") as odo_path:
         match = _run(hmap, odo_path, starts, ns)
     written = _write_outputs(args.out, hmap, match, plot=True)

@@ -288,8 +288,9 @@ def _check_points(ids: Sequence[str], xy: FloatArray) -> None:
         if not isinstance(k, str) or not k:
             raise MapError(f"intersection {i}: expected a non-empty string id, got {k!r}")
         if k in seen:
-            raise MapError(f"intersection {i}: duplicate id {k!r} (first used by intersection "
-                           f"{seen[k]})")
+            raise MapError(
+                f"intersection {i}: duplicate id {k!r} (first used by intersection {seen[k]})"
+            )
         seen[k] = i
     bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
     if bad.size:

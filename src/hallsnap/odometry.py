@@ -45,8 +45,11 @@ def first_invalid(t: FloatArray, *columns: tuple[str, FloatArray]) -> tuple[int,
     ``None`` when every value is finite and ``t`` never decreases.  Used by the
     constructor and by file readers, which turn the row into a line number.
     """
-    bad = [(int(np.argmax(~np.isfinite(a))), f"{name} is {a[np.argmax(~np.isfinite(a))]}")
-           for name, a in (("t", t), *columns) if not np.isfinite(a).all()]
+    bad = [
+        (int(np.argmax(~np.isfinite(a))), f"{name} is {a[np.argmax(~np.isfinite(a))]}")
+        for name, a in (("t", t), *columns)
+        if not np.isfinite(a).all()
+    ]
     back = np.flatnonzero(np.diff(t) < 0)
     if back.size:
         i = int(back[0]) + 1
@@ -102,9 +105,7 @@ class Odometry:
         return float(self.t[-1] - self.t[0])
 
     @classmethod
-    def from_poses(
-        cls, t: ArrayLike, x: ArrayLike, y: ArrayLike, theta: ArrayLike
-    ) -> Odometry:
+    def from_poses(cls, t: ArrayLike, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> Odometry:
         """Turn logged poses into increments.
 
         ``dm`` is the displacement between consecutive poses projected on their mean

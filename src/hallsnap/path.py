@@ -37,7 +37,7 @@ class Path:
     vertices_xy_m : ndarray, shape (k, 2)
         The polyline the path follows (start, every intersection passed, end).
     vertices_t : ndarray, shape (k,)
-        Time at which the path reaches each vertex.
+        Time of the first sample at each vertex.
     """
 
     t: FloatArray
@@ -71,23 +71,37 @@ def place_samples(
     -------
     Path
     """
-    vx, vy, v_arc, seg_arc = _polyline(hmap, result)
+    vx, vy, v_arc, seg_vertex = _polyline(hmap, result)
+    seg_arc = v_arc[seg_vertex]
     fraction = _fractions(odometry, result, open_end=open_end)
-    seg_of_sample = np.repeat(np.arange(len(result.segments)),
-                              [s.segment.i_end - s.segment.i_start for s in result.segments])
+    seg_of_sample = np.repeat(
+        np.arange(len(result.segments)),
+        [s.segment.i_end - s.segment.i_start for s in result.segments],
+    )
     lengths = np.diff(seg_arc)
     arc = seg_arc[seg_of_sample] + fraction * lengths[seg_of_sample]
     x, y = np.interp(arc, v_arc, vx), np.interp(arc, v_arc, vy)
-    piece = np.clip(np.searchsorted(v_arc, arc, side="right") - 1, 0, v_arc.size - 2)
+    # the hallway a sample is on, within its own segment's run (a sample at a vertex
+    # belongs to the run it is finishing or starting, not to its neighbour's)
+    piece = np.clip(
+        np.searchsorted(v_arc, arc, side="right") - 1,
+        seg_vertex[:-1][seg_of_sample],
+        seg_vertex[1:][seg_of_sample] - 1,
+    )
     piece_heading = np.arctan2(np.diff(vy), np.diff(vx))
-    vt = np.interp(v_arc, arc, odometry.t) if arc.size > 1 else np.full(v_arc.size, odometry.t[0])
+    # the first sample at each vertex
+    reached = np.searchsorted(np.maximum.accumulate(arc), v_arc - 1e-9, side="left")
+    vt = odometry.t[np.minimum(reached, arc.size - 1)]
     return Path(odometry.t, x, y, piece_heading[piece], np.column_stack([vx, vy]), vt)
 
 
 def _polyline(
     hmap: HallwayMap, result: SnapResult
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Vertices of all runs joined, their arc lengths, and each segment's start arc."""
+) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.int64]]:
+    """Vertices of all runs joined, their arc lengths, and where each segment's run starts.
+
+    The last entry of the returned vertex indices is the final vertex.
+    """
     points = [result.start.xy_m]
     seg_vertex = [0]
     for s in result.segments:
@@ -96,7 +110,7 @@ def _polyline(
     xy = np.array(points, dtype=np.float64)
     step = np.hypot(*np.diff(xy, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(step)])
-    return xy[:, 0], xy[:, 1], arc, arc[seg_vertex]
+    return xy[:, 0], xy[:, 1], arc, np.array(seg_vertex, dtype=np.int64)
 
 
 def _fractions(odometry: Odometry, result: SnapResult, *, open_end: bool) -> FloatArray:
@@ -110,8 +124,9 @@ def _fractions(odometry: Odometry, result: SnapResult, *, open_end: bool) -> Flo
     fraction = np.clip(within / denom, 0.0, 1.0)
     if open_end and len(result.segments) > 1:
         last = result.segments[-1]
-        ratios = [s.hm_m / s.segment.length_m for s in result.segments[:-1]
-                  if s.segment.length_m > 1e-9]
+        ratios = [
+            s.hm_m / s.segment.length_m for s in result.segments[:-1] if s.segment.length_m > 1e-9
+        ]
         scale = float(np.median(ratios)) if ratios else 1.0
         sl = slice(last.segment.i_start, last.segment.i_end)
         fraction[sl] = np.clip(within[sl] * scale / last.hm_m, 0.0, 1.0)

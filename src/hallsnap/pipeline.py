@@ -69,9 +69,17 @@ def snap_odometry(
     ``straight_tolerance_deg``, ``open_end``) and :func:`hallsnap.place_samples`
     (``open_end``).
     """
-    segments = segment_turns(odometry, window_s=window_s, min_turn_rad=min_turn_rad,
-                             min_length_m=min_length_m)
-    result = snap(hmap, segments, starts, method=method, metric=metric,
-                  straight_tolerance_deg=straight_tolerance_deg, open_end=open_end)
+    segments = segment_turns(
+        odometry, window_s=window_s, min_turn_rad=min_turn_rad, min_length_m=min_length_m
+    )
+    result = snap(
+        hmap,
+        segments,
+        starts,
+        method=method,
+        metric=metric,
+        straight_tolerance_deg=straight_tolerance_deg,
+        open_end=open_end,
+    )
     path = place_samples(hmap, odometry, result, open_end=open_end)
     return PathMatch(odometry, segments, result, path)

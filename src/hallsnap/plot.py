@@ -31,8 +31,7 @@ def _new_axes() -> Axes:
     try:
         import matplotlib.pyplot as plt
     except ImportError as err:
-        raise MissingExtraError(
-            "plotting needs matplotlib: pip install 'hallsnap[plot]'") from err
+        raise MissingExtraError("plotting needs matplotlib: pip install 'hallsnap[plot]'") from err
     return plt.subplots()[1]
 
 
@@ -43,13 +42,28 @@ def plot_map(hmap: HallwayMap, ax: Axes | None = None, *, labels: bool = True) -
     segs = np.stack([xy[hmap.hallways[:, 0]], xy[hmap.hallways[:, 1]]], axis=1)
     from matplotlib.collections import LineCollection
 
-    ax.add_collection(LineCollection(list(segs), colors=MAP_COLOUR, linewidths=6, zorder=1,
-                                     capstyle="round", label="hallways"))
+    ax.add_collection(
+        LineCollection(
+            list(segs),
+            colors=MAP_COLOUR,
+            linewidths=6,
+            zorder=1,
+            capstyle="round",
+            label="hallways",
+        )
+    )
     ax.scatter(xy[:, 0], xy[:, 1], s=12, color="#606060", zorder=2)
     if labels:
         for k, (x, y) in zip(hmap.ids, xy.tolist(), strict=True):
-            ax.annotate(k, (x, y), xytext=(3, 3), textcoords="offset points", fontsize=6,
-                        color="#404040", zorder=5)
+            ax.annotate(
+                k,
+                (x, y),
+                xytext=(3, 3),
+                textcoords="offset points",
+                fontsize=6,
+                color="#404040",
+                zorder=5,
+            )
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     return ax
@@ -85,16 +99,27 @@ def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> A
     """The map, the dead-reckoned trajectory from the start pose, and the snapped path."""
     ax = plot_map(hmap, ax)
     start = match.result.start
-    x, y, _ = match.odometry.dead_reckon(float(start.xy_m[0]), float(start.xy_m[1]),
-                                         start.heading_rad)
+    x, y, _ = match.odometry.dead_reckon(
+        float(start.xy_m[0]), float(start.xy_m[1]), start.heading_rad
+    )
     plot_trajectory(x, y, ax, color=RAW_COLOUR, linewidth=1, label="dead reckoning", zorder=3)
     v = match.path.vertices_xy_m
     ax.plot(v[:, 0], v[:, 1], color=PATH_COLOUR, linewidth=2.5, label="snapped path", zorder=4)
-    ax.plot(*start.xy_m, marker="o", color="black", markersize=7, zorder=6, label="start",
-            linestyle="none")
+    ax.plot(
+        *start.xy_m,
+        marker="o",
+        color="black",
+        markersize=7,
+        zorder=6,
+        label="start",
+        linestyle="none",
+    )
     r = match.result
-    ax.set_title(f"{hmap.name or 'map'}: {len(r.segments)} segments, {r.method}/{r.metric}, "
-                 f"score {r.score:.2f}", fontsize=9)
+    ax.set_title(
+        f"{hmap.name or 'map'}: {len(r.segments)} segments, {r.method}/{r.metric}, "
+        f"score {r.score:.2f}",
+        fontsize=9,
+    )
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.legend(fontsize=7, loc="best")
@@ -108,7 +133,8 @@ def save_report(path: str | os.PathLike[str], hmap: HallwayMap, match: PathMatch
         from matplotlib.figure import Figure
     except ImportError as err:
         raise MissingExtraError(
-            "report.png needs matplotlib: pip install 'hallsnap[plot]'") from err
+            "report.png needs matplotlib: pip install 'hallsnap[plot]'"
+        ) from err
     fig = Figure(figsize=(8, 9), layout="constrained")
     top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
     plot_report(hmap, match, top)

@@ -10,9 +10,10 @@ slower), ``dM`` the forward motion from its turn to the next.
 
 The paper uses 30 frames at 20 Hz, so the default window is 1.5 s, which works at any rate.
 Wobble inside a hallway stays below the threshold, and stops (no motion, no rotation) do
-not split anything.  Two turns with less than ``min_length_m`` of travel between them (a
-turn done in two goes, a U-turn in a corridor) merge into one; if what is left rotates less
-than the threshold, it is no turn at all.
+not split anything.  A second, wider window (6 s) catches slow curving turns that never
+rotate ``min_turn_rad`` within the narrow one.  Two turns with less than ``min_length_m``
+of travel between them (a turn done in two goes, a U-turn in a corridor) merge into one;
+if what is left rotates less than the threshold, it is no turn at all.
 
 Examples
 --------
@@ -106,6 +107,7 @@ def segment_turns(
     window_s: float = 1.5,
     min_turn_rad: float = 0.4,
     min_length_m: float = 0.5,
+    slow_window_s: float | None = 6.0,
 ) -> tuple[Segment, ...]:
     """Cut an odometry log at its significant turns.
 
@@ -119,6 +121,9 @@ def segment_turns(
         below 0.785.
     min_length_m : float, keyword-only
         Turns with less travel than this between them merge into one.
+    slow_window_s : float or None, keyword-only
+        A second, wider window that catches slow curving turns, which rotate less than
+        ``min_turn_rad`` within ``window_s``; ``None`` turns it off.
 
     Returns
     -------
@@ -127,8 +132,11 @@ def segment_turns(
     """
     _check_knobs(window_s, min_turn_rad, min_length_m)
     heading, lo, hi = _window_bounds(odometry, window_s)
-    rotation = heading[hi] - heading[lo]
-    turns = _find_turns(rotation, lo, hi, min_turn_rad)
+    turns = _find_turns(heading[hi] - heading[lo], lo, hi, min_turn_rad)
+    if slow_window_s is not None:
+        _, lo, hi = _window_bounds(odometry, max(slow_window_s, window_s))
+        slow = _find_turns(heading[hi] - heading[lo], lo, hi, min_turn_rad)
+        turns = _add_disjoint(turns, slow)
     travelled = np.concatenate([[0.0], np.cumsum(odometry.dm)])
     turns = _merge_close(turns, heading, travelled, min_turn_rad, min_length_m)
     return _build_segments(odometry, turns, heading, travelled, min_length_m)
@@ -165,6 +173,14 @@ def _find_turns(
     return turns
 
 
+def _add_disjoint(turns: list[_Turn], extra: list[_Turn]) -> list[_Turn]:
+    """``turns`` plus those of ``extra`` that overlap none of them, in order."""
+    starts = np.array([t.lo for t in turns], dtype=np.int64)
+    ends = np.array([t.hi for t in turns], dtype=np.int64)
+    new = [e for e in extra if not np.any((starts < e.hi) & (ends > e.lo))]
+    return sorted(turns + new, key=lambda t: t.peak)
+
+
 def _plateau_middle(values: NDArray[np.float64]) -> int:
     """Index of the maximum; the middle one when the maximum is a plateau."""
     top = np.flatnonzero(values >= values.max() - 1e-9 * max(1.0, values.max()))
@@ -187,8 +203,7 @@ def _merge_close(
     for turn in turns:
         prev = out[-1] if out else None
         if prev is None or travelled[turn.peak] - travelled[prev.peak] >= min_length_m:
-            out.append(_Turn(turn.peak, max(turn.lo, prev.hi if prev else 0), turn.hi,
-                             turn.sign))
+            out.append(_Turn(turn.peak, max(turn.lo, prev.hi if prev else 0), turn.hi, turn.sign))
             continue
         prev.hi = turn.hi
         if abs(heading[prev.hi] - heading[prev.lo]) < min_turn_rad:
@@ -217,7 +232,14 @@ def _build_segments(
     lengths = travelled[bounds[1:]] - travelled[bounds[:-1]]
     t = odometry.t
     return tuple(
-        Segment(k, float(lengths[k]), r, int(bounds[k]), int(bounds[k + 1]),
-                float(t[bounds[k]]), float(t[bounds[k + 1] - 1]))
+        Segment(
+            k,
+            float(lengths[k]),
+            r,
+            int(bounds[k]),
+            int(bounds[k + 1]),
+            float(t[bounds[k]]),
+            float(t[bounds[k + 1] - 1]),
+        )
         for k, r in enumerate([first_turn, *rotations])
     )

@@ -162,8 +162,9 @@ def walk_odometry(
             steps = max(1, int(np.ceil(abs(turn) / (turn_rate_rad_s * dt))))
             pieces.append((np.zeros(steps), np.full(steps, turn / steps)))
         speed = speed_mps * (1 + speed_variation * rng.uniform(-1, 1))
-        pieces.extend(_straight(length, speed * dt, rng.random() < stop_probability,
-                                round(stop_s * rate_hz)))
+        pieces.extend(
+            _straight(length, speed * dt, rng.random() < stop_probability, round(stop_s * rate_hz))
+        )
     dm = np.concatenate([p[0] for p in pieces])
     dr = np.concatenate([p[1] for p in pieces])
     t = np.arange(dm.size, dtype=np.float64) * dt
@@ -171,8 +172,9 @@ def walk_odometry(
 
 
 def _walk_indices(hmap: HallwayMap, walk: Sequence[str | int]) -> list[int]:
-    nodes = [w if isinstance(w, int) and not isinstance(w, bool) else hmap.index_of(w)
-             for w in walk]
+    nodes = [
+        w if isinstance(w, int) and not isinstance(w, bool) else hmap.index_of(w) for w in walk
+    ]
     if len(nodes) < 2:
         raise SnapError(f"walk: expected at least 2 intersections, got {len(nodes)}")
     edges = {frozenset(e) for e in hmap.hallways.tolist()}
@@ -190,8 +192,11 @@ def _straight(
     if not stop:
         return [(motion, np.zeros(steps))]
     half = steps // 2
-    return [(motion[:half], np.zeros(half)), (np.zeros(stop_samples), np.zeros(stop_samples)),
-            (motion[half:], np.zeros(steps - half))]
+    return [
+        (motion[:half], np.zeros(half)),
+        (np.zeros(stop_samples), np.zeros(stop_samples)),
+        (motion[half:], np.zeros(steps - half)),
+    ]
 
 
 def _add_noise(

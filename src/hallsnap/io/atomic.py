@@ -23,7 +23,8 @@ def check_readable(path: str | os.PathLike[str], what: str) -> Path:
     if not p.exists():
         raise InputFileError(f"{p}: {what} file not found")
     if p.is_dir():
-        raise InputFileError(f"{p}: expected a {what} file, got a directory")
+        article = "an" if what[:1] in "aeiou" else "a"
+        raise InputFileError(f"{p}: expected {article} {what} file, got a directory")
     return p
 
 

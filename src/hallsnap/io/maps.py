@@ -152,25 +152,25 @@ def _geo_point(f: dict[str, Any], k: int) -> tuple[str, float, float]:
     coords = f["geometry"].get("coordinates")
     if not (isinstance(coords, list) and len(coords) >= 2):
         raise MapError(f"{where}.geometry.coordinates: expected [x, y], got {coords!r}")
-    return (_id(node_id, f"{where}.properties.id"),
-            _number(coords[0], f"{where}.geometry.coordinates[0]"),
-            _number(coords[1], f"{where}.geometry.coordinates[1]"))
+    return (
+        _id(node_id, f"{where}.properties.id"),
+        _number(coords[0], f"{where}.geometry.coordinates[0]"),
+        _number(coords[1], f"{where}.geometry.coordinates[1]"),
+    )
 
 
-def _geo_line(
-    f: dict[str, Any], k: int, rows: list[tuple[str, float, float]]
-) -> tuple[str, str]:
+def _geo_line(f: dict[str, Any], k: int, rows: list[tuple[str, float, float]]) -> tuple[str, str]:
     where = f"features[{k}]"
     props = f.get("properties") or {}
     if "from" in props and "to" in props:
-        return _id(props["from"], f"{where}.properties.from"), _id(props["to"],
-                                                                    f"{where}.properties.to")
+        return _id(props["from"], f"{where}.properties.from"), _id(
+            props["to"], f"{where}.properties.to"
+        )
     coords = f["geometry"].get("coordinates")
     if not (isinstance(coords, list) and len(coords) >= 2):
         raise MapError(f"{where}.geometry.coordinates: expected at least two positions")
     ends = (coords[0], coords[-1])
-    return _nearest_id(ends[0], rows, f"{where} start"), _nearest_id(ends[1], rows,
-                                                                     f"{where} end")
+    return _nearest_id(ends[0], rows, f"{where} start"), _nearest_id(ends[1], rows, f"{where} end")
 
 
 def _nearest_id(pos: Any, rows: list[tuple[str, float, float]], where: str) -> str:
@@ -181,8 +181,10 @@ def _nearest_id(pos: Any, rows: list[tuple[str, float, float]], where: str) -> s
     d = np.hypot(xy[:, 0] - x, xy[:, 1] - y)
     k = int(np.argmin(d))
     if d[k] > MATCH_TOLERANCE_M:
-        raise MapError(f"{where} ({x:g}, {y:g}): no intersection within "
-                       f"{MATCH_TOLERANCE_M * 100:g} cm (nearest {rows[k][0]!r}, {d[k]:.3g} m)")
+        raise MapError(
+            f"{where} ({x:g}, {y:g}): no intersection within "
+            f"{MATCH_TOLERANCE_M * 100:g} cm (nearest {rows[k][0]!r}, {d[k]:.3g} m)"
+        )
     return rows[k][0]
 
 
@@ -192,23 +194,40 @@ def map_to_json(hmap: HallwayMap) -> dict[str, Any]:
         "format": FORMAT,
         "name": hmap.name,
         "units": "m",
-        "intersections": [{"id": i, "x": float(x), "y": float(y)}
-                          for i, (x, y) in zip(hmap.ids, hmap.xy_m.tolist(), strict=True)],
+        "intersections": [
+            {"id": i, "x": float(x), "y": float(y)}
+            for i, (x, y) in zip(hmap.ids, hmap.xy_m.tolist(), strict=True)
+        ],
         "hallways": [[hmap.ids[a], hmap.ids[b]] for a, b in hmap.hallways.tolist()],
     }
 
 
 def map_to_geojson(hmap: HallwayMap) -> dict[str, Any]:
     """The map as a GeoJSON FeatureCollection (a dict), coordinates in metres."""
-    points = [{"type": "Feature", "properties": {"id": i},
-               "geometry": {"type": "Point", "coordinates": [float(x), float(y)]}}
-              for i, (x, y) in zip(hmap.ids, hmap.xy_m.tolist(), strict=True)]
-    lines = [{"type": "Feature", "properties": {"from": hmap.ids[a], "to": hmap.ids[b]},
-              "geometry": {"type": "LineString",
-                           "coordinates": [hmap.xy_m[a].tolist(), hmap.xy_m[b].tolist()]}}
-             for a, b in hmap.hallways.tolist()]
-    return {"type": "FeatureCollection", "properties": {"name": hmap.name, "units": "m"},
-            "features": points + lines}
+    points = [
+        {
+            "type": "Feature",
+            "properties": {"id": i},
+            "geometry": {"type": "Point", "coordinates": [float(x), float(y)]},
+        }
+        for i, (x, y) in zip(hmap.ids, hmap.xy_m.tolist(), strict=True)
+    ]
+    lines = [
+        {
+            "type": "Feature",
+            "properties": {"from": hmap.ids[a], "to": hmap.ids[b]},
+            "geometry": {
+                "type": "LineString",
+                "coordinates": [hmap.xy_m[a].tolist(), hmap.xy_m[b].tolist()],
+            },
+        }
+        for a, b in hmap.hallways.tolist()
+    ]
+    return {
+        "type": "FeatureCollection",
+        "properties": {"name": hmap.name, "units": "m"},
+        "features": points + lines,
+    }
 
 
 def write_map_json(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
@@ -219,4 +238,3 @@ def write_map_json(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
 def write_map_geojson(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
     """Write ``hmap`` as GeoJSON."""
     write_atomic(path, (json.dumps(map_to_geojson(hmap)) + "\n").encode())
-

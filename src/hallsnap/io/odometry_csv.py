@@ -22,6 +22,7 @@ Examples
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -92,11 +93,20 @@ def _choose_layout(p: Path, names: list[str]) -> tuple[str, ...]:
 
 def _load(p: Path, usecols: list[int], ncols: int, layout: tuple[str, ...]) -> NDArray[np.float64]:
     try:
-        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8-sig",
-                          usecols=None if usecols == list(range(ncols)) else usecols)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", "loadtxt: input contained no data")
+            data = np.loadtxt(
+                p,
+                delimiter=",",
+                skiprows=1,
+                ndmin=2,
+                encoding="utf-8-sig",
+                usecols=None if usecols == list(range(ncols)) else usecols,
+            )
     except (ValueError, UnicodeDecodeError) as err:
         raise _diagnose(p, usecols, ncols, layout) or OdometryError(
-            f"{p}: cannot parse: {err}") from err
+            f"{p}: cannot parse: {err}"
+        ) from err
     if data.shape[0] == 0:
         raise OdometryError(f"{p}: header only; expected at least 2 samples after line 1")
     return np.asarray(data, dtype=np.float64)
@@ -119,7 +129,8 @@ def _diagnose(
         for name, k in zip(layout, usecols, strict=True):
             if not _is_number(fields[k]):
                 return OdometryError(
-                    f"{p} line {number}: column {name}: expected a number, got {fields[k]!r}")
+                    f"{p} line {number}: column {name}: expected a number, got {fields[k]!r}"
+                )
     return None
 
 

@@ -33,18 +33,30 @@ def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
         "method": result.method,
         "metric": result.metric,
         "map": hmap.name,
-        "start": {"intersection": ids[result.start.node],
-                  "x": float(result.start.xy_m[0]), "y": float(result.start.xy_m[1]),
-                  "heading_deg": float(np.degrees(result.start.heading_rad))},
+        "start": {
+            "intersection": ids[result.start.node],
+            "x": float(result.start.xy_m[0]),
+            "y": float(result.start.xy_m[1]),
+            "heading_deg": float(np.degrees(result.start.heading_rad)),
+        },
         "intersections": [ids[i] for i in result.intersections],
         "score": result.score,
         "segments": [
-            {"index": s.segment.index, "t_start": s.segment.t_start, "t_end": s.segment.t_end,
-             "from": ids[s.nodes[0]], "to": ids[s.nodes[-1]],
-             "via": [ids[i] for i in s.nodes[1:-1]],
-             "dM": s.segment.length_m, "dR": s.segment.turn_rad, "hM": s.hm_m, "hR": s.hr_rad,
-             "motion_error": s.motion_error, "rotation_error_rad": s.rotation_error_rad,
-             "cost": s.cost}
+            {
+                "index": s.segment.index,
+                "t_start": s.segment.t_start,
+                "t_end": s.segment.t_end,
+                "from": ids[s.nodes[0]],
+                "to": ids[s.nodes[-1]],
+                "via": [ids[i] for i in s.nodes[1:-1]],
+                "dM": s.segment.length_m,
+                "dR": s.segment.turn_rad,
+                "hM": s.hm_m,
+                "hR": s.hr_rad,
+                "motion_error": s.motion_error,
+                "rotation_error_rad": s.rotation_error_rad,
+                "cost": s.cost,
+            }
             for s in result.segments
         ],
     }
@@ -72,18 +84,29 @@ def path_geojson(hmap: HallwayMap, result: SnapResult, poses: Path) -> dict[str,
     """The path as a GeoJSON FeatureCollection (coordinates in metres, map frame)."""
     line = {
         "type": "Feature",
-        "properties": {"kind": "path", "method": result.method, "metric": result.metric,
-                       "units": "m", "times": poses.vertices_t.round(6).tolist()},
-        "geometry": {"type": "LineString",
-                     "coordinates": poses.vertices_xy_m.round(4).tolist()},
+        "properties": {
+            "kind": "path",
+            "method": result.method,
+            "metric": result.metric,
+            "units": "m",
+            "times": poses.vertices_t.round(6).tolist(),
+        },
+        "geometry": {"type": "LineString", "coordinates": poses.vertices_xy_m.round(4).tolist()},
     }
     seen: list[int] = []
     for i in result.intersections:
         if i not in seen:
             seen.append(i)
-    points = [{"type": "Feature",
-               "properties": {"kind": "intersection", "id": hmap.ids[i],
-                              "order": [k for k, j in enumerate(result.intersections) if j == i]},
-               "geometry": {"type": "Point", "coordinates": hmap.xy_m[i].tolist()}}
-              for i in seen]
+    points = [
+        {
+            "type": "Feature",
+            "properties": {
+                "kind": "intersection",
+                "id": hmap.ids[i],
+                "order": [k for k, j in enumerate(result.intersections) if j == i],
+            },
+            "geometry": {"type": "Point", "coordinates": hmap.xy_m[i].tolist()},
+        }
+        for i in seen
+    ]
     return {"type": "FeatureCollection", "features": [line, *points]}

@@ -43,9 +43,9 @@ def format_csv(header: Sequence[str], columns: Sequence[tuple[NDArray[np.float64
     return (",".join(header) + "\n").encode() + matrix[mask].tobytes()
 
 
-def _fixed(values: NDArray[np.float64], decimals: int) -> tuple[
-    list[NDArray[np.uint8]], list[NDArray[np.bool_]]
-]:
+def _fixed(
+    values: NDArray[np.float64], decimals: int
+) -> tuple[list[NDArray[np.uint8]], list[NDArray[np.bool_]]]:
     """Character positions of every value: sign, integer digits, point, decimals."""
     n = values.size
     if n and np.abs(values).max() * 10.0**decimals >= _LIMIT:
@@ -64,9 +64,9 @@ def _fixed(values: NDArray[np.float64], decimals: int) -> tuple[
     return chars, keep
 
 
-def _digits(values: NDArray[np.float64], count: int) -> tuple[
-    list[NDArray[np.uint8]], list[NDArray[np.bool_]]
-]:
+def _digits(
+    values: NDArray[np.float64], count: int
+) -> tuple[list[NDArray[np.uint8]], list[NDArray[np.bool_]]]:
     """The last ``count`` decimal digits of whole numbers, most significant first.
 
     Also says, for each position, whether the number has a digit there (no leading
@@ -83,9 +83,9 @@ def _digits(values: NDArray[np.float64], count: int) -> tuple[
     return chars[::-1], present[::-1]
 
 
-def _fallback(values: NDArray[np.float64], decimals: int) -> tuple[
-    list[NDArray[np.uint8]], list[NDArray[np.bool_]]
-]:
+def _fallback(
+    values: NDArray[np.float64], decimals: int
+) -> tuple[list[NDArray[np.uint8]], list[NDArray[np.bool_]]]:
     text = [f"{v:.{decimals}f}".encode() for v in values.tolist()]
     width = max(len(s) for s in text)
     matrix = np.frombuffer(b"".join(s.ljust(width) for s in text), dtype=np.uint8)

@@ -22,9 +22,9 @@ from hallsnap.snap.start import Start
 __all__ = ["greedy_snap"]
 
 
-def candidates(moves: Moves, node: int, first_hop: int | None, offset_m: float) -> tuple[
-    np.ndarray, np.ndarray
-]:
+def candidates(
+    moves: Moves, node: int, first_hop: int | None, offset_m: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Moves that may come next from ``node``, with their remaining lengths ``hM``."""
     idx = moves.starting_at(node)
     if first_hop is not None:
@@ -73,8 +73,11 @@ def greedy_snap(
         cost = step_costs(metric, segment, hm, hr, open_end=open_end and k == len(segments) - 1)
         j = int(np.argmin(cost))
         m = int(idx[j])
-        out.append(SnappedSegment(segment, m, moves.nodes[m], where, float(hm[j]),
-                                  float(hr[j]), float(cost[j])))
+        out.append(
+            SnappedSegment(
+                segment, m, moves.nodes[m], where, float(hm[j]), float(hr[j]), float(cost[j])
+            )
+        )
         node, heading = int(moves.end[m]), float(moves.heading_in_rad[m])
         hop, offset, where = None, 0.0, hmap.xy_m[node]
     return tuple(out)

@@ -36,8 +36,14 @@ from numpy.typing import ArrayLike, NDArray
 from hallsnap.errors import SnapError
 from hallsnap.geometry import wrap_angle
 
-__all__ = ["METRICS", "Metric", "MetricName", "relative_similarity", "resolve_metric",
-           "sampled_distance"]
+__all__ = [
+    "METRICS",
+    "Metric",
+    "MetricName",
+    "relative_similarity",
+    "resolve_metric",
+    "sampled_distance",
+]
 
 Metric = Callable[[ArrayLike, ArrayLike, ArrayLike, ArrayLike], NDArray[np.float64]]
 

@@ -1,0 +1,55 @@
+"""Named toy maps shared by the tests, and helpers to simulate walks on them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hallsnap import HallwayMap
+
+TOY_MAPS = {
+    "corridor": ([("A", 0, 0), ("B", 20, 0)], [("A", "B")]),
+    "L": ([("A", 0, 0), ("B", 20, 0), ("C", 20, 15)], [("A", "B"), ("B", "C")]),
+    "T": (
+        [("A", 0, 0), ("B", 20, 0), ("C", 20, 15), ("D", 20, -10)],
+        [("A", "B"), ("B", "C"), ("B", "D")],
+    ),
+    "cross": (
+        [("O", 0, 0), ("E", 12, 0), ("N", 0, 18), ("W", -8, 0), ("S", 0, -14)],
+        [("O", "E"), ("O", "N"), ("O", "W"), ("O", "S")],
+    ),
+    "grid": (
+        [(f"{r}{c}", 10.0 * c, 10.0 * r) for r in range(3) for c in range(3)],
+        [(f"{r}{c}", f"{r}{c + 1}") for r in range(3) for c in range(2)]
+        + [(f"{r}{c}", f"{r + 1}{c}") for r in range(2) for c in range(3)],
+    ),
+    # the paper's Fig. 3: from (0, 0), hallway (0, 5) against the straight run to (0, 10)
+    "fig3": (
+        [("S", 0, 0), ("M", 0, 5), ("T", 0, 10), ("R", 6, 5)],
+        [("S", "M"), ("M", "T"), ("M", "R")],
+    ),
+}
+
+# a walk on each toy map, with the heading (deg) at its start
+TOY_WALKS = {
+    "corridor": (["A", "B"], 0.0),
+    "L": (["A", "B", "C"], 0.0),
+    "T": (["C", "B", "D", "B", "A"], -90.0),
+    "cross": (["W", "O", "N", "O", "E", "O", "S"], 0.0),
+    "grid": (["00", "01", "02", "12", "11", "21", "22", "12", "02"], 0.0),
+}
+
+
+def toy_map(name: str) -> HallwayMap:
+    points, halls = TOY_MAPS[name]
+    return HallwayMap.from_records(points, halls, name=name)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def grid_map() -> HallwayMap:
+    return toy_map("grid")

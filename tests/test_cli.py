@@ -1,0 +1,219 @@
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import toy_map
+from hallsnap import walk_odometry
+from hallsnap.cli import main
+from hallsnap.io import read_path_csv, write_map_json, write_odometry_csv
+
+OUTPUTS = ["path.csv", "path.geojson", "report.png", "summary.json"]
+
+
+@pytest.fixture
+def grid_files(tmp_path: Path) -> tuple[Path, Path]:
+    hmap = toy_map("grid")
+    odo = walk_odometry(hmap, ["00", "01", "02", "12", "11"], rng=np.random.default_rng(1))
+    write_map_json(tmp_path / "map.json", hmap)
+    write_odometry_csv(tmp_path / "odo.csv", odo)
+    return tmp_path / "map.json", tmp_path / "odo.csv"
+
+
+def test_snap_writes_every_output(
+    grid_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    code = main(
+        ["snap", *map(str, grid_files), "--start", "00", "--heading", "0", "--out", str(out)]
+    )
+    assert code == 0
+    assert sorted(p.name for p in out.iterdir()) == OUTPUTS
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["intersections"] == ["00", "01", "02", "12", "11"]
+    assert summary["method"] == "greedy"
+    assert summary["metric"] == "relative"
+    assert [s["from"] for s in summary["segments"]] == ["00", "02", "12"]
+    assert set(summary["segments"][0]) >= {
+        "index",
+        "t_start",
+        "t_end",
+        "from",
+        "to",
+        "dM",
+        "dR",
+        "hM",
+        "hR",
+        "motion_error",
+        "rotation_error_rad",
+    }
+    _, x, y, _ = read_path_csv(out / "path.csv")
+    assert (x[-1], y[-1]) == pytest.approx((10.0, 10.0))
+    geo = json.loads((out / "path.geojson").read_text())
+    assert geo["features"][0]["geometry"]["type"] == "LineString"
+    assert {f["properties"]["id"] for f in geo["features"][1:]} == {"00", "01", "02", "12", "11"}
+    printed = capsys.readouterr().out
+    assert "path: 00 > 01 > 02 > 12 > 11" in printed
+    assert "wrote path.csv" in printed or "wrote summary.json" in printed
+
+
+def test_snap_tries_every_heading_and_takes_a_start_pose(
+    grid_files: tuple[Path, Path], tmp_path: Path
+) -> None:
+    assert (
+        main(
+            [
+                "snap",
+                *map(str, grid_files),
+                "--start",
+                "00",
+                "--out",
+                str(tmp_path / "a"),
+                "--no-plot",
+            ]
+        )
+        == 0
+    )
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["start"]["heading_deg"] == 0
+    assert (
+        main(
+            [
+                "snap",
+                *map(str, grid_files),
+                "--start-pose",
+                "0.3,0.2,2",
+                "--metric",
+                "distance",
+                "--out",
+                str(tmp_path / "b"),
+                "--no-plot",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert summary["intersections"][0] == "00"
+    assert summary["metric"] == "distance"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--start", "ZZ"], "start: unknown intersection 'ZZ'"),
+        (["--start", "00", "--heading", "east"], "argument --heading: expected degrees"),
+        (["--start-pose", "1,2"], "argument --start-pose: expected X,Y,DEG"),
+        (["--start-pose", "1,2,nan"], "argument --start-pose: expected X,Y,DEG"),
+        (["--start-pose", "500,500,0"], "expected within 5 m of a hallway"),
+        (["--start-pose", "0,0,0", "--heading", "3"], "--heading goes with --start"),
+        ([], "one of the arguments --start --start-pose is required"),
+    ],
+)
+def test_bad_start_is_one_line_and_exit_2(
+    grid_files: tuple[Path, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    args: list[str],
+    message: str,
+) -> None:
+    out = tmp_path / "out"
+    assert run(["snap", *map(str, grid_files), *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def run(argv: list[str]) -> int | str | None:
+    """Exit code of the CLI, whether it returns it or argparse exits with it."""
+    try:
+        return main(argv)
+    except SystemExit as done:
+        return done.code
+
+
+@pytest.mark.parametrize(
+    ("odometry", "map_text", "message"),
+    [
+        ("t,dm,dr\n", None, "header only"),
+        ("t,dm,dr\n0,0,0\n1,x,0\n", None, "line 3: column dm: expected a number, got 'x'"),
+        ("t,dm,dr\n0,0,0\n2,0,0\n1,0,0\n", None, "line 4: time goes backwards"),
+        (None, "{", "expected JSON"),
+        (None, '{"intersections": [], "hallways": []}', "expected at least one intersection"),
+    ],
+)
+def test_bad_files_exit_2_and_leave_nothing(
+    tmp_path: Path,
+    grid_files: tuple[Path, Path],
+    capsys: pytest.CaptureFixture[str],
+    odometry: str | None,
+    map_text: str | None,
+    message: str,
+) -> None:
+    map_path, odo_path = grid_files
+    if odometry is not None:
+        odo_path.write_text(odometry)
+    if map_text is not None:
+        map_path.write_text(map_text)
+    out = tmp_path / "out"
+    code = main(["snap", str(map_path), str(odo_path), "--start", "00", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("error: ")
+    assert message in err
+    assert err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_missing_odometry_and_directory(
+    grid_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    map_path, _ = grid_files
+    assert main(["snap", str(map_path), str(tmp_path / "nope.csv"), "--start", "00"]) == 2
+    assert "odometry file not found" in capsys.readouterr().err
+    assert main(["snap", str(map_path), str(tmp_path), "--start", "00"]) == 2
+    assert "got a directory" in capsys.readouterr().err
+
+
+def test_debug_shows_the_traceback(grid_files: tuple[Path, Path]) -> None:
+    from hallsnap import SnapError
+
+    with pytest.raises(SnapError):
+        main(["--debug", "snap", *map(str, grid_files), "--start", "ZZ"])
+
+
+def test_an_existing_output_folder_keeps_other_files(
+    grid_files: tuple[Path, Path], tmp_path: Path
+) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep")
+    assert (
+        main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out), "--no-plot"]) == 0
+    )
+    assert (out / "mine.txt").read_text() == "keep"
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_demo_finds_the_known_walk(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["demo", "--out", str(tmp_path / "demo")])
+    printed = capsys.readouterr().out
+    assert code == 0
+    assert "the path found is the known walk" in printed
+    assert sorted(p.name for p in (tmp_path / "demo").iterdir()) == OUTPUTS
+
+
+def test_python_dash_m_runs(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "hallsnap", "--version"],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+    )
+    assert done.returncode == 0
+    assert done.stdout.startswith("hallsnap ")
