@@ -39,6 +39,7 @@ def test_a_bend_beyond_the_tolerance_is_not_straight() -> None:
     hmap = HallwayMap.from_records(
         [("A", 0, 0), ("B", 10, 0), ("C", 20, 1)], [("A", "B"), ("B", "C")]
     )
+
     def ends(tol: float) -> list[str]:
         moves = hmap.moves(straight_tolerance_deg=tol)
         return names(hmap, moves.end[moves.starting_at(0)])
