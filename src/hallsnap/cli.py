@@ -126,9 +126,16 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--min-turn",
         type=_positive,
-        default=23.0,
+        default=None,
         metavar="DEG",
-        help="windowed rotation that counts as a turn (default 23)",
+        help="rotation that counts as a turn (default: half the map's smallest turn, 23-46)",
+    )
+    p.add_argument(
+        "--min-length",
+        type=_positive,
+        default=4.0,
+        metavar="M",
+        help="turns with less travel between them merge into one (default 4)",
     )
     p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
@@ -184,7 +191,8 @@ def _run(
         metric=args.metric,
         straight_tolerance_deg=args.straight_tolerance,
         window_s=args.window,
-        min_turn_rad=float(np.radians(args.min_turn)),
+        min_turn_rad=None if args.min_turn is None else float(np.radians(args.min_turn)),
+        min_length_m=args.min_length,
         open_end=args.open_end,
     )
 
@@ -250,7 +258,8 @@ def _demo(args: argparse.Namespace) -> int:
         metric="relative",
         straight_tolerance=10.0,
         window=1.5,
-        min_turn=23.0,
+        min_turn=None,
+        min_length=4.0,
         open_end=False,
     )
     with resources.as_file(data / "demo_odometry.csv") as odo_path:

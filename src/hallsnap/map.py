@@ -239,6 +239,32 @@ class HallwayMap:
             )
         return _enumerate_moves(self, np.radians(straight_tolerance_deg))
 
+    def smallest_turn_rad(self, *, straight_tolerance_deg: float = 10.0) -> float:
+        """The smallest turn a device can make from one hallway into another.
+
+        Passing straight through (a bend within ``straight_tolerance_deg``) and turning
+        back into the same hallway do not count.  On a grid this is 90 degrees; a
+        45-degree hallway makes it 45.  ``pi`` when the map has no turns at all.
+
+        Examples
+        --------
+        >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 10, 0), ("C", 20, 0),
+        ...                                 ("D", 20, 10)], [("A", "B"), ("B", "C"), ("B", "D")])
+        >>> round(float(np.degrees(hmap.smallest_turn_rad())), 1)
+        45.0
+        """
+        tol = np.radians(straight_tolerance_deg)
+        smallest = np.pi
+        for node in range(len(self)):
+            out = self.headings_from(node)
+            if out.size < 2:
+                continue
+            turn = np.abs(wrap_angle(out[None, :] - (out[:, None] + np.pi)))
+            turn[np.eye(out.size, dtype=bool)] = np.inf  # back into the same hallway
+            turn[turn <= tol] = np.inf  # straight through
+            smallest = min(smallest, float(turn.min()))
+        return smallest
+
     def locate_pose(self, x_m: float, y_m: float, heading_rad: float) -> PoseOnHallway:
         """Project a pose onto the hallway it most plausibly lies on.
 

@@ -18,13 +18,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import Path, place_samples
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.snap import Method, Metric, MetricName, SnapResult, Start, snap
 
-__all__ = ["PathMatch", "snap_odometry"]
+__all__ = ["PathMatch", "snap_odometry", "turn_threshold_rad"]
+
+MIN_TURN_RAD, MAX_TURN_RAD = 0.4, 0.8
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -49,6 +53,23 @@ class PathMatch:
     path: Path
 
 
+def turn_threshold_rad(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0) -> float:
+    """The windowed rotation to count as a turn on ``hmap``: half its smallest turn.
+
+    Clipped to 0.4-0.8 rad (23-46 degrees): 0.4 on a map with 45-degree hallways, 0.785 on
+    a map of right angles.
+
+    Examples
+    --------
+    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 9, 0), ("C", 9, 9)],
+    ...                                [("A", "B"), ("B", "C")])
+    >>> round(turn_threshold_rad(hmap), 3)
+    0.785
+    """
+    half = hmap.smallest_turn_rad(straight_tolerance_deg=straight_tolerance_deg) / 2
+    return float(np.clip(half, MIN_TURN_RAD, MAX_TURN_RAD))
+
+
 def snap_odometry(
     hmap: HallwayMap,
     odometry: Odometry,
@@ -58,19 +79,26 @@ def snap_odometry(
     metric: str | Metric = MetricName.RELATIVE,
     straight_tolerance_deg: float = 10.0,
     window_s: float = 1.5,
-    min_turn_rad: float = 0.4,
-    min_length_m: float = 0.5,
+    min_turn_rad: float | None = None,
+    min_length_m: float = 4.0,
+    settle_m: float = 3.0,
     open_end: bool = False,
 ) -> PathMatch:
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
-    Keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
-    ``min_turn_rad``, ``min_length_m``), :func:`hallsnap.snap` (``method``, ``metric``,
+    ``min_turn_rad`` defaults to :func:`turn_threshold_rad` of the map: half its smallest
+    turn, so that wobble on a map of right angles is not taken for a turn.  The other
+    keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
+    ``min_turn_rad``, ``min_length_m``, ``settle_m``), :func:`hallsnap.snap` (``method``, ``metric``,
     ``straight_tolerance_deg``, ``open_end``) and :func:`hallsnap.place_samples`
     (``open_end``).
     """
     segments = segment_turns(
-        odometry, window_s=window_s, min_turn_rad=min_turn_rad, min_length_m=min_length_m
+        odometry,
+        window_s=window_s,
+        min_turn_rad=turn_threshold_rad(hmap) if min_turn_rad is None else min_turn_rad,
+        min_length_m=min_length_m,
+        settle_m=settle_m,
     )
     result = snap(
         hmap,

@@ -35,11 +35,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.errors import OdometryError
+from hallsnap.geometry import wrap_angle
 from hallsnap.odometry import Odometry
 
 __all__ = ["Segment", "segment_turns"]
 
 IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,7 +77,7 @@ class _Turn:
     peak: int  # sample index where the windowed rotation peaks
     lo: int  # the turn rotates from the heading after ``lo`` samples ...
     hi: int  # ... to the heading after ``hi`` samples
-    sign: float
+    strength: float  # the windowed rotation at the peak, absolute
 
 
 def windowed_rotation(odometry: Odometry, window_s: float) -> NDArray[np.float64]:
@@ -106,7 +108,8 @@ def segment_turns(
     *,
     window_s: float = 1.5,
     min_turn_rad: float = 0.4,
-    min_length_m: float = 0.5,
+    min_length_m: float = 4.0,
+    settle_m: float = 3.0,
     slow_window_s: float | None = 6.0,
 ) -> tuple[Segment, ...]:
     """Cut an odometry log at its significant turns.
@@ -120,7 +123,10 @@ def segment_turns(
         Windowed rotation that counts as a turn.  Hallways at 45 degrees need it well
         below 0.785.
     min_length_m : float, keyword-only
-        Turns with less travel than this between them merge into one.
+        Turns with less travel (either way) than this between them merge into one.
+    settle_m : float, keyword-only
+        A turn's rotation ``dR`` is measured between the mean headings over this much
+        travel before and after it.
     slow_window_s : float or None, keyword-only
         A second, wider window that catches slow curving turns, which rotate less than
         ``min_turn_rad`` within ``window_s``; ``None`` turns it off.
@@ -137,9 +143,16 @@ def segment_turns(
         _, lo, hi = _window_bounds(odometry, max(slow_window_s, window_s))
         slow = _find_turns(heading[hi] - heading[lo], lo, hi, min_turn_rad)
         turns = _add_disjoint(turns, slow)
-    travelled = np.concatenate([[0.0], np.cumsum(odometry.dm)])
-    turns = _merge_close(turns, heading, travelled, min_turn_rad, min_length_m)
-    return _build_segments(odometry, turns, heading, travelled, min_length_m)
+    distance = np.concatenate([[0.0], np.cumsum(np.abs(odometry.dm))])
+    turns, rotations = _consolidate(
+        turns,
+        heading,
+        distance,
+        min_turn_rad=min_turn_rad,
+        min_length_m=min_length_m,
+        settle_m=settle_m,
+    )
+    return _build_segments(odometry, turns, rotations, distance, min_length_m)
 
 
 def _check_knobs(window_s: float, min_turn_rad: float, min_length_m: float) -> None:
@@ -162,14 +175,7 @@ def _find_turns(
     turns: list[_Turn] = []
     for a, b in zip(starts[keep].tolist(), ends[keep].tolist(), strict=True):
         peak = a + _plateau_middle(np.abs(rotation[a:b]))
-        turn = _Turn(peak, int(lo[a]), int(hi[b - 1]), float(level[a]))
-        prev = turns[-1] if turns else None
-        if prev is not None and prev.sign == turn.sign and turn.lo <= prev.hi:
-            if abs(rotation[peak]) > abs(rotation[prev.peak]):
-                prev.peak = peak
-            prev.hi = turn.hi
-        else:
-            turns.append(turn)
+        turns.append(_Turn(peak, int(lo[a]), int(hi[b - 1]), float(abs(rotation[peak]))))
     return turns
 
 
@@ -187,59 +193,156 @@ def _plateau_middle(values: NDArray[np.float64]) -> int:
     return int(top[top.size // 2])
 
 
-def _merge_close(
-    turns: list[_Turn],
-    heading: NDArray[np.float64],
-    travelled: NDArray[np.float64],
-    min_turn_rad: float,
-    min_length_m: float,
-) -> list[_Turn]:
-    """Merge turns with less than ``min_length_m`` of travel between them.
+def _merge_close(turns: list[_Turn], distance: FloatArray, min_length_m: float) -> list[_Turn]:
+    """Merge turns with less than ``min_length_m`` of travel (either way) between them.
 
-    The merged turn keeps the first one's position; one that then rotates less than the
-    threshold (a jog, left then right) is dropped.
+    A turn done in several goes, or a spin with some creeping in between, becomes one; the
+    merged turn sits where its strongest part peaked.
     """
     out: list[_Turn] = []
     for turn in turns:
         prev = out[-1] if out else None
-        if prev is None or travelled[turn.peak] - travelled[prev.peak] >= min_length_m:
-            out.append(_Turn(turn.peak, max(turn.lo, prev.hi if prev else 0), turn.hi, turn.sign))
+        if prev is None or distance[turn.lo] - distance[prev.hi] >= min_length_m:
+            out.append(_Turn(turn.peak, turn.lo, turn.hi, turn.strength))
             continue
-        prev.hi = turn.hi
-        if abs(heading[prev.hi] - heading[prev.lo]) < min_turn_rad:
-            out.pop()
+        if turn.strength > prev.strength:
+            prev.peak, prev.strength = turn.peak, turn.strength
+        prev.hi = max(prev.hi, turn.hi)
     return out
+
+
+def _settled_rotations(
+    turns: list[_Turn],
+    heading: FloatArray,
+    distance: FloatArray,
+    settle_m: float,
+    *,
+    bounded: bool,
+) -> FloatArray:
+    """Each turn's rotation: from the heading settled before it to the one settled after.
+
+    The settled heading is the travel-weighted mean heading over up to ``settle_m`` of
+    travel next to the turn, so wobble averages out, rotation on the spot carries no
+    weight, and slow rotation just outside the detection window still counts.  With
+    ``bounded`` the windows stop at the neighbouring turns.  With no travel there, the
+    heading at the turn's edge is used.
+    """
+    lo = np.array([t.lo for t in turns], dtype=np.int64)
+    hi = np.array([t.hi for t in turns], dtype=np.int64)
+    last = heading.size - 1
+    left = np.concatenate([[0], hi[:-1]]) if bounded else np.zeros_like(lo)
+    right = np.concatenate([lo[1:], [last]]) if bounded else np.full_like(hi, last)
+    # sample i weighs its travel, with its heading after its update (heading[i + 1])
+    weight = np.concatenate([[0.0], np.diff(distance)])
+    cw = np.concatenate([[0.0], np.cumsum(weight)])
+    cwh = np.concatenate([[0.0], np.cumsum(weight * heading)])
+    before = _window_mean(cw, cwh, heading, distance, left, lo, settle_m, end=True)
+    after = _window_mean(cw, cwh, heading, distance, hi, right, settle_m, end=False)
+    return after - before
+
+
+def _window_mean(
+    cw: FloatArray,
+    cwh: FloatArray,
+    heading: FloatArray,
+    distance: FloatArray,
+    lows: IntArray,
+    highs: IntArray,
+    settle_m: float,
+    *,
+    end: bool,
+) -> FloatArray:
+    """Travel-weighted mean heading over ``settle_m`` at the end (or start) of each stretch."""
+    if end:
+        a = np.maximum(lows, np.searchsorted(distance, distance[highs] - settle_m, "left"))
+        b = highs
+    else:
+        a = lows
+        b = np.minimum(highs, np.searchsorted(distance, distance[lows] + settle_m, "right"))
+    b = np.maximum(a, b)
+    w = cw[b + 1] - cw[a + 1]
+    # no travel at all next to the turn: the heading where the still stretch begins (ends)
+    fallback = heading[a] if end else heading[b]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = (cwh[b + 1] - cwh[a + 1]) / w
+    return np.where(w > 1e-9, mean, fallback)
+
+
+def _consolidate(
+    turns: list[_Turn],
+    heading: FloatArray,
+    distance: FloatArray,
+    *,
+    min_turn_rad: float,
+    min_length_m: float,
+    settle_m: float,
+) -> tuple[list[_Turn], FloatArray]:
+    """Drop wobble, merge close turns, then keep those that rotate enough.
+
+    Wobble trips the detector too, but the settled headings on either side of it agree,
+    so it goes first; what is left and close together is one turn done in several goes.
+    Dropping a turn joins its two stretches, which changes its neighbours' settled
+    headings, so the last step repeats until every remaining turn is large enough.
+    """
+    if not turns:
+        return turns, np.zeros(0)
+    turns = _keep_large(turns, heading, distance, settle_m, min_turn_rad, bounded=False)
+    turns = _merge_close(turns, distance, min_length_m)
+    while turns:
+        rotations = _settled_rotations(turns, heading, distance, settle_m, bounded=True)
+        keep = np.abs(wrap_angle(rotations)) >= min_turn_rad  # a full spin is no turn
+        if keep.all():
+            return turns, rotations
+        turns = [t for t, k in zip(turns, keep.tolist(), strict=True) if k]
+    return turns, np.zeros(0)
+
+
+def _keep_large(
+    turns: list[_Turn],
+    heading: FloatArray,
+    distance: FloatArray,
+    settle_m: float,
+    min_turn_rad: float,
+    *,
+    bounded: bool,
+) -> list[_Turn]:
+    if not turns:
+        return turns
+    rotations = _settled_rotations(turns, heading, distance, settle_m, bounded=bounded)
+    keep = np.abs(wrap_angle(rotations)) >= min_turn_rad
+    return [t for t, k in zip(turns, keep.tolist(), strict=True) if k]
 
 
 def _build_segments(
     odometry: Odometry,
     turns: list[_Turn],
-    heading: NDArray[np.float64],
-    travelled: NDArray[np.float64],
+    rotations: FloatArray,
+    distance: FloatArray,
     min_length_m: float,
 ) -> tuple[Segment, ...]:
     n = len(odometry)
     peaks = [t.peak for t in turns]
-    rotations = [float(heading[t.hi] - heading[t.lo]) for t in turns]
+    turn_rad = rotations.tolist()
     first_turn = 0.0
-    if peaks and (peaks[0] == 0 or travelled[peaks[0]] < min_length_m):
-        first_turn = rotations.pop(0)  # turning on the spot before setting off
+    if peaks and (peaks[0] == 0 or distance[turns[0].lo] < min_length_m):
+        first_turn = turn_rad.pop(0)  # turning on the spot before setting off
         peaks.pop(0)
-    if peaks and travelled[n] - travelled[peaks[-1]] < min_length_m:
+    if peaks and distance[n] - distance[turns[-1].hi] < min_length_m:
         peaks.pop()  # a last turn with no travel after it changes nothing
-        rotations.pop()
+        turn_rad.pop()
     bounds = np.array([0, *peaks, n], dtype=np.int64)
+    travelled = np.concatenate([[0.0], np.cumsum(odometry.dm)])
     lengths = travelled[bounds[1:]] - travelled[bounds[:-1]]
     t = odometry.t
     return tuple(
         Segment(
             k,
             float(lengths[k]),
-            r,
+            float(r),
             int(bounds[k]),
             int(bounds[k + 1]),
             float(t[bounds[k]]),
             float(t[bounds[k + 1] - 1]),
         )
-        for k, r in enumerate([first_turn, *rotations])
+        for k, r in enumerate([first_turn, *turn_rad])
     )

@@ -1,0 +1,51 @@
+"""The real ACES3 robot log snapped onto its hand-marked corridor map (examples/aces/)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hallsnap
+from hallsnap.io import read_map
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def aces() -> tuple[hallsnap.HallwayMap, hallsnap.Odometry, np.ndarray]:
+    hmap = read_map(ROOT / "examples" / "aces" / "map.json")
+    raw = np.loadtxt(ROOT / "tests" / "data" / "aces" / "odometry.csv", delimiter=",", skiprows=1)
+    gt = np.loadtxt(
+        ROOT / "tests" / "data" / "aces" / "groundtruth.csv", delimiter=",", skiprows=1
+    )
+    odo = hallsnap.Odometry.from_poses(*raw[raw[:, 0] >= gt[0, 0]].T)
+    return hmap, odo, gt
+
+
+def errors(gt: np.ndarray, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.hypot(np.interp(gt[:, 0], t, x) - gt[:, 1], np.interp(gt[:, 0], t, y) - gt[:, 2])
+
+
+def test_snapping_beats_dead_reckoning_on_the_real_log(aces) -> None:  # type: ignore[no-untyped-def]
+    hmap, odo, gt = aces
+    starts = hallsnap.start_at_pose(hmap, *gt[0, 1:])
+    run = hallsnap.snap_odometry(hmap, odo, starts, open_end=True)
+    snapped = errors(gt, run.path.t, run.path.x, run.path.y)
+    x, y, _ = odo.dead_reckon(*gt[0, 1:])
+    dead = errors(gt, odo.t, x, y)
+    # measured: snapped median 0.45 m, 88 % within 2 m; dead reckoning 10.3 m, 10 %
+    assert np.median(snapped) < 1.0
+    assert np.mean(snapped <= 2.0) >= 0.85
+    assert np.median(dead) > 5.0
+    assert np.mean(dead <= 2.0) < 0.2
+
+
+def test_the_route_follows_the_ground_truth(aces) -> None:  # type: ignore[no-untyped-def]
+    hmap, odo, gt = aces
+    run = hallsnap.snap_odometry(
+        hmap, odo, hallsnap.start_at_pose(hmap, *gt[0, 1:]), open_end=True
+    )
+    route = [hmap.ids[i] for i in run.result.intersections]
+    assert route[:9] == ["A2", "A3", "B3", "C3", "C2", "C1", "B1", "A1", "A2"]
