@@ -217,3 +217,23 @@ def test_python_dash_m_runs(tmp_path: Path) -> None:
     )
     assert done.returncode == 0
     assert done.stdout.startswith("hallsnap ")
+
+
+def test_without_matplotlib_the_rest_is_written(
+    grid_files: tuple[Path, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name == "matplotlib" else real(name, *a),
+    )
+    out = tmp_path / "out"
+    assert main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["path.csv", "path.geojson", "summary.json"]
+    assert "pip install 'hallsnap[plot]'" in capsys.readouterr().err

@@ -9,17 +9,18 @@ traceback only with ``--debug``.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import logging
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from hallsnap import __version__
-from hallsnap.errors import HallsnapError, MissingExtraError
+from hallsnap import __version__, background
+from hallsnap.errors import HallsnapError
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.maps import read_map
 from hallsnap.io.odometry_csv import read_odometry_csv
@@ -207,25 +208,30 @@ def _snap(args: argparse.Namespace) -> int:
 
 def _write_outputs(out: Path, hmap: HallwayMap, match: PathMatch, *, plot: bool) -> list[Path]:
     with OutputSet(out) as files:
+        wait = _start_report(files, hmap, match) if plot else None
         summary = summary_dict(hmap, match.result)
         files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
         write_path_csv(files.path("path.csv"), match.path)
         geo = path_geojson(hmap, match.result, match.path)
         files.path("path.geojson").write_text(json.dumps(geo) + "\n")
-        if plot:
-            _try_report(files, hmap, match)
+        if wait is not None:
+            wait()
     return files.written
 
 
-def _try_report(files: OutputSet, hmap: HallwayMap, match: PathMatch) -> None:
+def _start_report(
+    files: OutputSet, hmap: HallwayMap, match: PathMatch
+) -> Callable[[], None] | None:
+    """Start drawing report.png while the rest is written; without matplotlib, warn."""
+    if importlib.util.find_spec("matplotlib") is None:
+        print(
+            "warning: no report.png: it needs matplotlib: pip install 'hallsnap[plot]'",
+            file=sys.stderr,
+        )
+        return None
     from hallsnap import plot
 
-    target = files.path("report.png")
-    try:
-        plot.save_report(target, hmap, match)
-    except MissingExtraError as err:
-        files.discard("report.png")
-        print(f"warning: no report.png: {err}", file=sys.stderr)
+    return background.start(plot.save_report, files.path("report.png"), hmap, match)
 
 
 def _describe(hmap: HallwayMap, match: PathMatch, written: Sequence[Path]) -> str:
@@ -242,7 +248,7 @@ def _describe(hmap: HallwayMap, match: PathMatch, written: Sequence[Path]) -> st
             f"path: {route}",
             f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
             f"rotation {rotation:.1f} deg",
-            f"wrote {', '.join(p.name for p in written)} in {folder}/",
+            f"wrote {', '.join(sorted(p.name for p in written))} in {folder}/",
         ]
     )
 

@@ -88,8 +88,8 @@ def snap_odometry(
 
     ``min_turn_rad`` defaults to :func:`turn_threshold_rad` of the map: half its smallest
     turn, so that wobble on a map of right angles is not taken for a turn.  The other
-    keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
-    ``min_turn_rad``, ``min_length_m``, ``settle_m``), :func:`hallsnap.snap` (``method``, ``metric``,
+    keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``, ``min_length_m``,
+    ``settle_m``), :func:`hallsnap.snap` (``method``, ``metric``,
     ``straight_tolerance_deg``, ``open_end``) and :func:`hallsnap.place_samples`
     (``open_end``).
     """

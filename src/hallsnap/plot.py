@@ -35,16 +35,21 @@ def _new_axes() -> Axes:
     return plt.subplots()[1]
 
 
+def _lines(segments: NDArray[np.float64], **style: Any) -> Any:
+    """A LineCollection of ``segments``, shape (n, 2, 2): one artist for any number of lines."""
+    from matplotlib.collections import LineCollection
+
+    return LineCollection(list(segments), **style)
+
+
 def plot_map(hmap: HallwayMap, ax: Axes | None = None, *, labels: bool = True) -> Axes:
     """Draw the hallways as thick grey lines and the intersections as dots with their ids."""
     ax = ax or _new_axes()
     xy = hmap.xy_m
     segs = np.stack([xy[hmap.hallways[:, 0]], xy[hmap.hallways[:, 1]]], axis=1)
-    from matplotlib.collections import LineCollection
-
     ax.add_collection(
-        LineCollection(
-            list(segs),
+        _lines(
+            segs,
             colors=MAP_COLOUR,
             linewidths=6,
             zorder=1,
@@ -80,15 +85,27 @@ def plot_trajectory(
 
 
 def plot_corrections(match: PathMatch, ax: Axes | None = None) -> Axes:
-    """Bars of the motion (%) and rotation (deg) corrections of every snapped segment."""
+    """Stems of the motion (%) and rotation (deg) corrections of every snapped segment.
+
+    Drawn as two lines with gaps, so a day's thousands of segments cost no more than ten.
+    """
     ax = ax or _new_axes()
     segs = match.result.segments
-    k = np.arange(len(segs))
-    motion = [100 * s.motion_error for s in segs]
-    rotation = [np.degrees(s.rotation_error_rad) for s in segs]
-    ax.bar(k - 0.2, motion, width=0.4, color="#1f77b4", label="motion error (%)")
-    ax.bar(k + 0.2, rotation, width=0.4, color="#ff7f0e", label="rotation error (deg)")
+    k = np.arange(len(segs), dtype=np.float64)
+    motion = np.array([100 * s.motion_error for s in segs])
+    rotation = np.degrees([s.rotation_error_rad for s in segs])
+    width = 2.0 if len(segs) < 200 else 0.8
+    for offset, values, colour, label in (
+        (-0.15, motion, "#1f77b4", "motion error (%)"),
+        (0.15, rotation, "#ff7f0e", "rotation error (deg)"),
+    ):
+        # one line with gaps: stems cost the same for ten segments or ten thousand
+        x = np.repeat(k + offset, 3)
+        y = np.column_stack([np.zeros_like(values), values, np.full_like(values, np.nan)])
+        ax.plot(x, y.ravel(), color=colour, linewidth=width, label=label)
+    ax.autoscale_view()
     ax.axhline(0, color="black", linewidth=0.5)
+    ax.set_xlim(-0.5, max(len(segs) - 0.5, 0.5))
     ax.set_xlabel("segment")
     ax.set_ylabel("correction")
     ax.legend(fontsize=7, loc="upper right")

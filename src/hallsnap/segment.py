@@ -35,8 +35,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.errors import OdometryError
-from hallsnap.geometry import wrap_angle
 from hallsnap.odometry import Odometry
+from hallsnap.turns import Track, Turn, consolidate, detect_turns, windowed
 
 __all__ = ["Segment", "segment_turns"]
 
@@ -72,14 +72,6 @@ class Segment:
     t_end: float
 
 
-@dataclass(slots=True)
-class _Turn:
-    peak: int  # sample index where the windowed rotation peaks
-    lo: int  # the turn rotates from the heading after ``lo`` samples ...
-    hi: int  # ... to the heading after ``hi`` samples
-    strength: float  # the windowed rotation at the peak, absolute
-
-
 def windowed_rotation(odometry: Odometry, window_s: float) -> NDArray[np.float64]:
     """Rotation inside a window of ``window_s`` seconds centred on every sample.
 
@@ -89,18 +81,7 @@ def windowed_rotation(odometry: Odometry, window_s: float) -> NDArray[np.float64
     >>> windowed_rotation(odo, 2.5).tolist()
     [0.0, 1.0, 1.0, 1.0, 0.0]
     """
-    heading, lo, hi = _window_bounds(odometry, window_s)
-    return heading[hi] - heading[lo]
-
-
-def _window_bounds(
-    odometry: Odometry, window_s: float
-) -> tuple[NDArray[np.float64], IntArray, IntArray]:
-    heading = np.concatenate([[0.0], np.cumsum(odometry.dr)])  # after k samples
-    t = odometry.t
-    lo = np.searchsorted(t, t - window_s / 2, side="right").astype(np.int64)
-    hi = np.searchsorted(t, t + window_s / 2, side="right").astype(np.int64)
-    return heading, lo, hi
+    return windowed(Track.of(odometry), window_s)[0]
 
 
 def segment_turns(
@@ -137,22 +118,14 @@ def segment_turns(
         At least one; consecutive segments share no samples and cover the whole log.
     """
     _check_knobs(window_s, min_turn_rad, min_length_m)
-    heading, lo, hi = _window_bounds(odometry, window_s)
-    turns = _find_turns(heading[hi] - heading[lo], lo, hi, min_turn_rad)
-    if slow_window_s is not None:
-        _, lo, hi = _window_bounds(odometry, max(slow_window_s, window_s))
-        slow = _find_turns(heading[hi] - heading[lo], lo, hi, min_turn_rad)
-        turns = _add_disjoint(turns, slow)
-    distance = np.concatenate([[0.0], np.cumsum(np.abs(odometry.dm))])
-    turns, rotations = _consolidate(
-        turns,
-        heading,
-        distance,
-        min_turn_rad=min_turn_rad,
-        min_length_m=min_length_m,
-        settle_m=settle_m,
+    track = Track.of(odometry)
+    turns = detect_turns(
+        track, window_s=window_s, min_turn_rad=min_turn_rad, slow_window_s=slow_window_s
     )
-    return _build_segments(odometry, turns, rotations, distance, min_length_m)
+    turns, rotations = consolidate(
+        track, turns, min_turn_rad=min_turn_rad, min_length_m=min_length_m, settle_m=settle_m
+    )
+    return _build_segments(odometry, turns, rotations, track.distance, min_length_m)
 
 
 def _check_knobs(window_s: float, min_turn_rad: float, min_length_m: float) -> None:
@@ -163,159 +136,9 @@ def _check_knobs(window_s: float, min_turn_rad: float, min_length_m: float) -> N
         raise OdometryError(f"min_length_m: expected a number >= 0, got {min_length_m}")
 
 
-def _find_turns(
-    rotation: NDArray[np.float64], lo: IntArray, hi: IntArray, min_turn_rad: float
-) -> list[_Turn]:
-    """Runs of one sign above the threshold; overlapping runs of the same sign merge."""
-    level = np.where(np.abs(rotation) >= min_turn_rad, np.sign(rotation), 0.0)
-    change = np.flatnonzero(np.diff(level) != 0) + 1
-    starts = np.concatenate([[0], change])
-    ends = np.concatenate([change, [rotation.size]])
-    keep = level[starts] != 0
-    turns: list[_Turn] = []
-    for a, b in zip(starts[keep].tolist(), ends[keep].tolist(), strict=True):
-        peak = a + _plateau_middle(np.abs(rotation[a:b]))
-        turns.append(_Turn(peak, int(lo[a]), int(hi[b - 1]), float(abs(rotation[peak]))))
-    return turns
-
-
-def _add_disjoint(turns: list[_Turn], extra: list[_Turn]) -> list[_Turn]:
-    """``turns`` plus those of ``extra`` that overlap none of them, in order."""
-    starts = np.array([t.lo for t in turns], dtype=np.int64)
-    ends = np.array([t.hi for t in turns], dtype=np.int64)
-    new = [e for e in extra if not np.any((starts < e.hi) & (ends > e.lo))]
-    return sorted(turns + new, key=lambda t: t.peak)
-
-
-def _plateau_middle(values: NDArray[np.float64]) -> int:
-    """Index of the maximum; the middle one when the maximum is a plateau."""
-    top = np.flatnonzero(values >= values.max() - 1e-9 * max(1.0, values.max()))
-    return int(top[top.size // 2])
-
-
-def _merge_close(turns: list[_Turn], distance: FloatArray, min_length_m: float) -> list[_Turn]:
-    """Merge turns with less than ``min_length_m`` of travel (either way) between them.
-
-    A turn done in several goes, or a spin with some creeping in between, becomes one; the
-    merged turn sits where its strongest part peaked.
-    """
-    out: list[_Turn] = []
-    for turn in turns:
-        prev = out[-1] if out else None
-        if prev is None or distance[turn.lo] - distance[prev.hi] >= min_length_m:
-            out.append(_Turn(turn.peak, turn.lo, turn.hi, turn.strength))
-            continue
-        if turn.strength > prev.strength:
-            prev.peak, prev.strength = turn.peak, turn.strength
-        prev.hi = max(prev.hi, turn.hi)
-    return out
-
-
-def _settled_rotations(
-    turns: list[_Turn],
-    heading: FloatArray,
-    distance: FloatArray,
-    settle_m: float,
-    *,
-    bounded: bool,
-) -> FloatArray:
-    """Each turn's rotation: from the heading settled before it to the one settled after.
-
-    The settled heading is the travel-weighted mean heading over up to ``settle_m`` of
-    travel next to the turn, so wobble averages out, rotation on the spot carries no
-    weight, and slow rotation just outside the detection window still counts.  With
-    ``bounded`` the windows stop at the neighbouring turns.  With no travel there, the
-    heading at the turn's edge is used.
-    """
-    lo = np.array([t.lo for t in turns], dtype=np.int64)
-    hi = np.array([t.hi for t in turns], dtype=np.int64)
-    last = heading.size - 1
-    left = np.concatenate([[0], hi[:-1]]) if bounded else np.zeros_like(lo)
-    right = np.concatenate([lo[1:], [last]]) if bounded else np.full_like(hi, last)
-    # sample i weighs its travel, with its heading after its update (heading[i + 1])
-    weight = np.concatenate([[0.0], np.diff(distance)])
-    cw = np.concatenate([[0.0], np.cumsum(weight)])
-    cwh = np.concatenate([[0.0], np.cumsum(weight * heading)])
-    before = _window_mean(cw, cwh, heading, distance, left, lo, settle_m, end=True)
-    after = _window_mean(cw, cwh, heading, distance, hi, right, settle_m, end=False)
-    return after - before
-
-
-def _window_mean(
-    cw: FloatArray,
-    cwh: FloatArray,
-    heading: FloatArray,
-    distance: FloatArray,
-    lows: IntArray,
-    highs: IntArray,
-    settle_m: float,
-    *,
-    end: bool,
-) -> FloatArray:
-    """Travel-weighted mean heading over ``settle_m`` at the end (or start) of each stretch."""
-    if end:
-        a = np.maximum(lows, np.searchsorted(distance, distance[highs] - settle_m, "left"))
-        b = highs
-    else:
-        a = lows
-        b = np.minimum(highs, np.searchsorted(distance, distance[lows] + settle_m, "right"))
-    b = np.maximum(a, b)
-    w = cw[b + 1] - cw[a + 1]
-    # no travel at all next to the turn: the heading where the still stretch begins (ends)
-    fallback = heading[a] if end else heading[b]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = (cwh[b + 1] - cwh[a + 1]) / w
-    return np.where(w > 1e-9, mean, fallback)
-
-
-def _consolidate(
-    turns: list[_Turn],
-    heading: FloatArray,
-    distance: FloatArray,
-    *,
-    min_turn_rad: float,
-    min_length_m: float,
-    settle_m: float,
-) -> tuple[list[_Turn], FloatArray]:
-    """Drop wobble, merge close turns, then keep those that rotate enough.
-
-    Wobble trips the detector too, but the settled headings on either side of it agree,
-    so it goes first; what is left and close together is one turn done in several goes.
-    Dropping a turn joins its two stretches, which changes its neighbours' settled
-    headings, so the last step repeats until every remaining turn is large enough.
-    """
-    if not turns:
-        return turns, np.zeros(0)
-    turns = _keep_large(turns, heading, distance, settle_m, min_turn_rad, bounded=False)
-    turns = _merge_close(turns, distance, min_length_m)
-    while turns:
-        rotations = _settled_rotations(turns, heading, distance, settle_m, bounded=True)
-        keep = np.abs(wrap_angle(rotations)) >= min_turn_rad  # a full spin is no turn
-        if keep.all():
-            return turns, rotations
-        turns = [t for t, k in zip(turns, keep.tolist(), strict=True) if k]
-    return turns, np.zeros(0)
-
-
-def _keep_large(
-    turns: list[_Turn],
-    heading: FloatArray,
-    distance: FloatArray,
-    settle_m: float,
-    min_turn_rad: float,
-    *,
-    bounded: bool,
-) -> list[_Turn]:
-    if not turns:
-        return turns
-    rotations = _settled_rotations(turns, heading, distance, settle_m, bounded=bounded)
-    keep = np.abs(wrap_angle(rotations)) >= min_turn_rad
-    return [t for t, k in zip(turns, keep.tolist(), strict=True) if k]
-
-
 def _build_segments(
     odometry: Odometry,
-    turns: list[_Turn],
+    turns: list[Turn],
     rotations: FloatArray,
     distance: FloatArray,
     min_length_m: float,

@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
+from typing import BinaryIO
 
 from hallsnap.errors import InputFileError
 
-__all__ = ["OutputSet", "write_atomic"]
+__all__ = ["OutputSet", "check_readable", "open_atomic", "write_atomic"]
 
 
 def check_readable(path: str | os.PathLike[str], what: str) -> Path:
@@ -96,6 +99,13 @@ def _file_mode() -> int:
 
 def write_atomic(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file and a rename."""
+    with open_atomic(path) as f:
+        f.write(data)
+
+
+@contextmanager
+def open_atomic(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
+    """A binary file to write ``path`` through; renamed into place only if all went well."""
     target = Path(path)
-    with OutputSet(target.parent if str(target.parent) else Path()) as out:
-        out.path(target.name).write_bytes(data)
+    with OutputSet(target.parent) as out, out.path(target.name).open("wb") as f:
+        yield f

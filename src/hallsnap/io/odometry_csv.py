@@ -29,8 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, OdometryError
-from hallsnap.io.atomic import check_readable, write_atomic
-from hallsnap.io.textfmt import format_csv
+from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.textfmt import write_csv
 from hallsnap.odometry import Odometry, first_invalid
 
 __all__ = ["read_odometry_csv", "write_odometry_csv"]
@@ -150,4 +150,5 @@ def _line_of_row(p: Path, row: int) -> int:
 def write_odometry_csv(path: str | os.PathLike[str], odometry: Odometry) -> None:
     """Write ``t,dm,dr`` with microsecond times and micro-unit increments."""
     columns = [(odometry.t, 6), (odometry.dm, 6), (odometry.dr, 7)]
-    write_atomic(path, format_csv(["t", "dm", "dr"], columns))
+    with open_atomic(path) as f:
+        write_csv(f, ["t", "dm", "dr"], columns)

@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.errors import OdometryError
-from hallsnap.io.atomic import check_readable, write_atomic
-from hallsnap.io.textfmt import format_csv
+from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.textfmt import write_csv
 from hallsnap.map import HallwayMap
 from hallsnap.path import Path
 from hallsnap.snap.result import SnapResult
@@ -65,7 +65,8 @@ def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
 def write_path_csv(path: str | os.PathLike[str], poses: Path) -> None:
     """Write ``t,x,y,theta`` (microseconds, 0.1 mm, microradians)."""
     columns = [(poses.t, 6), (poses.x, 4), (poses.y, 4), (poses.theta, 6)]
-    write_atomic(path, format_csv(["t", "x", "y", "theta"], columns))
+    with open_atomic(path) as f:
+        write_csv(f, ["t", "x", "y", "theta"], columns)
 
 
 def read_path_csv(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], ...]:

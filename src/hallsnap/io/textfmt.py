@@ -14,13 +14,34 @@ b't,x\\n0.500,-1.25\\n12.000,0.00\\n'
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import BinaryIO
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["format_csv"]
+__all__ = ["format_csv", "write_csv"]
+
+CHUNK_ROWS = 1 << 15
 
 _LIMIT = 2.0**50
+
+
+def write_csv(
+    f: BinaryIO,
+    header: Sequence[str],
+    columns: Sequence[tuple[NDArray[np.float64], int]],
+    *,
+    chunk_rows: int = CHUNK_ROWS,
+) -> None:
+    """Write CSV to a binary file, formatting ``chunk_rows`` rows at a time.
+
+    Small chunks keep every temporary array in cache and reuse the same memory, which
+    matters more than the number of numpy calls.
+    """
+    n = columns[0][0].size
+    f.write((",".join(header) + "\n").encode())
+    for a in range(0, n, chunk_rows):
+        f.write(_rows([(np.asarray(v)[a : a + chunk_rows], d) for v, d in columns]))
 
 
 def format_csv(header: Sequence[str], columns: Sequence[tuple[NDArray[np.float64], int]]) -> bytes:
@@ -29,6 +50,10 @@ def format_csv(header: Sequence[str], columns: Sequence[tuple[NDArray[np.float64
     Values must be finite.  Columns too large for exact fixed point in a float fall back to
     ``%.{decimals}f`` formatting, which gives the same text more slowly.
     """
+    return (",".join(header) + "\n").encode() + _rows(columns)
+
+
+def _rows(columns: Sequence[tuple[NDArray[np.float64], int]]) -> bytes:
     n = columns[0][0].size
     chars: list[NDArray[np.uint8]] = []
     keep: list[NDArray[np.bool_]] = []
@@ -40,7 +65,7 @@ def format_csv(header: Sequence[str], columns: Sequence[tuple[NDArray[np.float64
         chars.append(np.full(n, ord("," if k < len(columns) - 1 else "\n"), dtype=np.uint8))
         keep.append(always)
     matrix, mask = np.stack(chars, axis=1), np.stack(keep, axis=1)
-    return (",".join(header) + "\n").encode() + matrix[mask].tobytes()
+    return bytes(matrix[mask].tobytes())
 
 
 def _fixed(

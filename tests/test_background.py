@@ -1,0 +1,24 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from hallsnap import HallsnapError, background
+
+
+def fail(message: str) -> None:
+    raise ValueError(message)
+
+
+def test_a_job_runs_and_its_file_is_there(tmp_path: Path) -> None:
+    target = tmp_path / "x.txt"
+    wait = background.start(target.write_text, "hello")
+    wait()
+    assert target.read_text() == "hello"
+
+
+def test_a_failing_job_raises_in_the_parent() -> None:
+    wait = background.start(fail, "no ink")
+    with pytest.raises(HallsnapError, match="ValueError: no ink"):
+        wait()
