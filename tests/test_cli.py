@@ -237,3 +237,17 @@ def test_without_matplotlib_the_rest_is_written(
     assert main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["path.csv", "path.geojson", "summary.json"]
     assert "pip install 'hallsnap[plot]'" in capsys.readouterr().err
+
+
+def test_debug_also_goes_after_the_subcommand(grid_files: tuple[Path, Path]) -> None:
+    from hallsnap import SnapError
+
+    with pytest.raises(SnapError):
+        main(["snap", *map(str, grid_files), "--start", "ZZ", "--debug"])
+
+
+def test_a_non_number_window_names_the_option(
+    grid_files: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert run(["snap", *map(str, grid_files), "--start", "00", "--window", "wide"]) == 2
+    assert "argument --window: expected a number, got 'wide'" in capsys.readouterr().err

@@ -106,3 +106,17 @@ def test_bad_knobs_are_refused(knob: str, value: float) -> None:
     odo = Odometry([0, 1], [0, 1], [0, 0])
     with pytest.raises(OdometryError, match=knob):
         segment_turns(odo, **{knob: value})
+
+
+def test_a_u_turn_at_the_end_of_a_short_dead_end_is_its_own_turn(
+    rng: np.random.Generator,
+) -> None:
+    from hallsnap import HallwayMap
+
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 10, 0), ("D", 10, 6), ("C", 20, 0)],
+        [("A", "B"), ("B", "D"), ("B", "C")],
+    )
+    odo = walk_odometry(hmap, ["A", "B", "D", "B", "C"], rng=rng, noise=WOBBLY, speed_mps=1.1)
+    segs = segment_turns(odo, min_length_m=1.8)
+    assert [round(np.degrees(s.turn_rad) / 90) for s in segs] == [0, 1, 2, -1]

@@ -31,17 +31,19 @@ from hallsnap.snap import Method, MetricName, Start, start_at_node, start_at_pos
 
 __all__ = ["main"]
 
-log = logging.getLogger(__name__)
 
-
-def _degrees(text: str) -> float:
+def _number(text: str, what: str = "a number") -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected degrees, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
     if not np.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected finite degrees, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected finite {what}, got {text!r}")
     return value
+
+
+def _degrees(text: str) -> float:
+    return _number(text, "degrees")
 
 
 def _pose(text: str) -> tuple[float, float, float]:
@@ -56,7 +58,7 @@ def _pose(text: str) -> tuple[float, float, float]:
 
 
 def _positive(text: str) -> float:
-    value = _degrees(text)
+    value = _number(text)
     if value <= 0:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return value
@@ -68,8 +70,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"hallsnap {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    # --debug is also accepted after the subcommand
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--debug",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="show tracebacks and debug logs",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
-    snap = sub.add_parser("snap", help="snap an odometry log onto a hallway map")
+    snap = sub.add_parser("snap", parents=[common], help="snap an odometry log onto a hallway map")
     snap.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
     snap.add_argument("odometry", type=Path, help="odometry CSV (t,dm,dr or t,x,y,theta)")
     where = snap.add_mutually_exclusive_group(required=True)
@@ -94,7 +104,9 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="output folder (default: hallsnap-out)",
     )
-    demo = sub.add_parser("demo", help="run the whole job on the bundled office floor")
+    demo = sub.add_parser(
+        "demo", parents=[common], help="run the whole job on the bundled office floor"
+    )
     demo.add_argument(
         "--out",
         type=Path,
@@ -134,9 +146,9 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--min-length",
         type=_positive,
-        default=4.0,
+        default=None,
         metavar="M",
-        help="turns with less travel between them merge into one (default 4)",
+        help="turns closer than this merge into one (default: 30%% of the shortest hallway)",
     )
     p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
@@ -265,7 +277,7 @@ def _demo(args: argparse.Namespace) -> int:
         straight_tolerance=10.0,
         window=1.5,
         min_turn=None,
-        min_length=4.0,
+        min_length=None,
         open_end=False,
     )
     with resources.as_file(data / "demo_odometry.csv") as odo_path:

@@ -26,9 +26,10 @@ from hallsnap.path import Path, place_samples
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.snap import Method, Metric, MetricName, SnapResult, Start, snap
 
-__all__ = ["PathMatch", "snap_odometry", "turn_threshold_rad"]
+__all__ = ["PathMatch", "merge_length_m", "snap_odometry", "turn_threshold_rad"]
 
 MIN_TURN_RAD, MAX_TURN_RAD = 0.4, 0.8
+MERGE_FRACTION, MIN_MERGE_M, MAX_MERGE_M = 0.3, 1.0, 6.0
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -70,6 +71,19 @@ def turn_threshold_rad(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0
     return float(np.clip(half, MIN_TURN_RAD, MAX_TURN_RAD))
 
 
+def merge_length_m(hmap: HallwayMap) -> float:
+    """Travel below which two turns are one: 30 % of the shortest hallway, within 1-6 m.
+
+    Examples
+    --------
+    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 10, 0)], [("A", "B")])
+    >>> merge_length_m(hmap)
+    3.0
+    """
+    shortest = float(hmap.hallway_lengths_m().min())
+    return float(np.clip(MERGE_FRACTION * shortest, MIN_MERGE_M, MAX_MERGE_M))
+
+
 def snap_odometry(
     hmap: HallwayMap,
     odometry: Odometry,
@@ -80,14 +94,16 @@ def snap_odometry(
     straight_tolerance_deg: float = 10.0,
     window_s: float = 1.5,
     min_turn_rad: float | None = None,
-    min_length_m: float = 4.0,
+    min_length_m: float | None = None,
     settle_m: float = 3.0,
     open_end: bool = False,
 ) -> PathMatch:
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
     ``min_turn_rad`` defaults to :func:`turn_threshold_rad` of the map: half its smallest
-    turn, so that wobble on a map of right angles is not taken for a turn.  The other
+    turn, so that wobble on a map of right angles is not taken for a turn.
+    ``min_length_m`` defaults to :func:`merge_length_m`: turns closer together than a
+    fraction of the shortest hallway are one turn done in several goes.  The other
     keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``, ``min_length_m``,
     ``settle_m``), :func:`hallsnap.snap` (``method``, ``metric``,
     ``straight_tolerance_deg``, ``open_end``) and :func:`hallsnap.place_samples`
@@ -97,7 +113,7 @@ def snap_odometry(
         odometry,
         window_s=window_s,
         min_turn_rad=turn_threshold_rad(hmap) if min_turn_rad is None else min_turn_rad,
-        min_length_m=min_length_m,
+        min_length_m=merge_length_m(hmap) if min_length_m is None else min_length_m,
         settle_m=settle_m,
     )
     result = snap(

@@ -165,7 +165,7 @@ def _add_disjoint(turns: list[Turn], extra: list[Turn]) -> list[Turn]:
 
 
 def _merge_close(turns: list[Turn], distance: FloatArray, min_length_m: float) -> list[Turn]:
-    """Merge turns with less than ``min_length_m`` of travel (either way) between them.
+    """Merge turns less than ``min_length_m`` of travel (either way) apart, peak to peak.
 
     A turn done in several goes, or a spin with some creeping in between, becomes one; the
     merged turn sits where its strongest part peaked.
@@ -173,7 +173,7 @@ def _merge_close(turns: list[Turn], distance: FloatArray, min_length_m: float) -
     out: list[Turn] = []
     for turn in turns:
         prev = out[-1] if out else None
-        if prev is None or distance[turn.lo] - distance[prev.hi] >= min_length_m:
+        if prev is None or distance[turn.peak] - distance[prev.peak] >= min_length_m:
             out.append(Turn(turn.peak, turn.lo, turn.hi, turn.strength))
             continue
         if turn.strength > prev.strength:
