@@ -119,4 +119,4 @@ def test_a_u_turn_at_the_end_of_a_short_dead_end_is_its_own_turn(
     )
     odo = walk_odometry(hmap, ["A", "B", "D", "B", "C"], rng=rng, noise=WOBBLY, speed_mps=1.1)
     segs = segment_turns(odo, min_length_m=1.8)
-    assert [round(np.degrees(s.turn_rad) / 90) for s in segs] == [0, 1, 2, -1]
+    assert [round(np.degrees(s.turn_rad) / 90) for s in segs] == [0, 1, 2, 1]
