@@ -94,17 +94,16 @@ def path_geojson(hmap: HallwayMap, result: SnapResult, poses: Path) -> dict[str,
         },
         "geometry": {"type": "LineString", "coordinates": poses.vertices_xy_m.round(4).tolist()},
     }
-    seen: list[int] = []
-    for i in result.intersections:
-        if i not in seen:
-            seen.append(i)
+    passed = np.asarray(result.intersections, dtype=np.int64)
+    first = np.unique(passed, return_index=True)[1]
+    seen = passed[np.sort(first)].tolist()  # in the order first reached
     points = [
         {
             "type": "Feature",
             "properties": {
                 "kind": "intersection",
                 "id": hmap.ids[i],
-                "order": [k for k, j in enumerate(result.intersections) if j == i],
+                "order": np.flatnonzero(passed == i).tolist(),
             },
             "geometry": {"type": "Point", "coordinates": hmap.xy_m[i].tolist()},
         }
