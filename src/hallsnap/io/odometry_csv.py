@@ -14,7 +14,7 @@ Examples
 --------
 >>> import pathlib, tempfile
 >>> p = pathlib.Path(tempfile.mkdtemp()) / "odo.csv"
->>> _ = p.write_text("t,dm,dr,note\\n0,0,0,start\\n0.05,0.04,0.001,\\n")
+>>> _ = p.write_text("t,dm,dr,note\n0,0,0,start\n0.05,0.04,0.001,\n")
 >>> read_odometry_csv(p).dm.tolist()
 [0.0, 0.04]
 """

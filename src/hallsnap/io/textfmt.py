@@ -8,7 +8,7 @@ Examples
 --------
 >>> import numpy as np
 >>> format_csv(["t", "x"], [(np.array([0.5, 12.0]), 3), (np.array([-1.25, 0.0004]), 2)])
-b't,x\\n0.500,-1.25\\n12.000,0.00\\n'
+b't,x\n0.500,-1.25\n12.000,0.00\n'
 """
 
 from __future__ import annotations
