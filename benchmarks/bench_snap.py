@@ -52,6 +52,7 @@ from hallsnap.io.results import path_geojson, summary_dict, write_path_csv
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import place_samples
+from hallsnap.pipeline import merge_length_m, turn_threshold_rad
 from hallsnap.segment import segment_turns
 from hallsnap.snap import snap, start_at_node
 
@@ -59,30 +60,22 @@ HERE = Path(__file__).resolve().parent
 WORK = HERE / "_work"
 TARGET_RATIO = 3.0
 
-# Same sensor and driving as scripts/make_demo.py.
+# Same sensor and driving as the bundled demo (scripts/make_demo.py records its noise).
 NOISE = OdometryNoise(
-    motion_scale=1.03,
-    turn_scale_left=0.96,
-    turn_scale_right=1.05,
-    gyro_bias_rad_s=0.002,
-    motion_noise=0.05,
-    rotation_noise_rad=0.004,
-    wobble_rad=0.05,
-    wobble_period_s=3.0,
+    **json.loads((resources.files("hallsnap") / "data" / "demo_truth.json").read_text())["noise"]
 )
 DRIVE = {"rate_hz": 20.0, "speed_mps": 1.1, "speed_variation": 0.2, "stop_probability": 0.15}
 START = "R0C0"
 GEN_VERSION = 1  # bump when the generation below changes
 
-# The CLI's defaults, for the stage breakdown (cli.py: --straight-tolerance, --window,
-# --min-turn; pipeline's min_length_m default).
+# The CLI's defaults, for the stage breakdown (the segmentation ones come from the map:
+# hallsnap.pipeline.turn_threshold_rad and merge_length_m).
 CLI_SNAP = {
     "method": "greedy",
     "metric": "relative",
     "straight_tolerance_deg": 10.0,
     "open_end": False,
 }
-CLI_SEGMENT = {"window_s": 1.5, "min_turn_rad": float(np.radians(23.0)), "min_length_m": 0.5}
 
 
 # --------------------------------------------------------------------------- generation
@@ -258,7 +251,8 @@ def breakdown_once(
         ),
     )
     odo = stage("read_odometry_csv", lambda: read_odometry_csv(csv_path))
-    segments = stage("segment_turns", lambda: segment_turns(odo, **CLI_SEGMENT))
+    knobs = {"min_turn_rad": turn_threshold_rad(hmap), "min_length_m": merge_length_m(hmap)}
+    segments = stage("segment_turns", lambda: segment_turns(odo, **knobs))
     result = stage("snap", lambda: snap(hmap, segments, starts, **CLI_SNAP))
     path = stage("place_samples", lambda: place_samples(hmap, odo, result, open_end=False))
     stage("write_path_csv", lambda: write_path_csv(out / "path.csv", path))
