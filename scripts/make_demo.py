@@ -5,7 +5,9 @@
   one 45-degree hallway across a lobby.
 - demo_odometry.csv: a 20 Hz log of a known walk on it, with realistic drift (motion scale,
   left/right turn scale, gyro bias, noise, wobble, stops).
-- demo_truth.json: that walk.
+- demo_readings.csv: a temperature and humidity sensor carried on that walk, read at 2 Hz,
+  with a cold draft by one window (COLD_SPOT) that chills the air within a few metres.
+- demo_truth.json: that walk, and where the draft is.
 
 Run from the repository root: python scripts/make_demo.py
 """
@@ -17,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hallsnap import HallwayMap, OdometryNoise, random_walk, walk_odometry
+from hallsnap import HallwayMap, OdometryNoise, random_walk
+from hallsnap.simulate import SimulatedWalk, simulate_walk
 from hallsnap.io import write_map_json, write_odometry_csv
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "hallsnap" / "data"
@@ -32,6 +35,24 @@ STUBS = [
     ("R0C7", (72.0, -6.0)),
     ("R2C8", (88.0, 22.0)),
 ]
+
+
+COLD_SPOT = (46.0, 0.0)  # a draughty window on the R0C4-R0C5 corridor
+READING_RATE_HZ = 2.0
+
+
+def sensor_readings(walk: SimulatedWalk, rng: np.random.Generator) -> str:
+    """CSV of the sensor: 21 degC air, 5 degC colder at the window, fading over ~3 m."""
+    x, y, _ = walk.true_poses()
+    t = walk.odometry.t
+    times = np.arange(t[0], t[-1], 1.0 / READING_RATE_HZ)
+    px, py = np.interp(times, t, x), np.interp(times, t, y)
+    d = np.hypot(px - COLD_SPOT[0], py - COLD_SPOT[1])
+    temperature = 21.0 - 5.0 * np.exp(-(d**2) / (2 * 3.0**2)) + rng.normal(0, 0.15, times.size)
+    humidity = 45.0 + 8.0 * np.exp(-(d**2) / (2 * 3.0**2)) + rng.normal(0, 0.5, times.size)
+    rows = [f"{a:.3f},{b:.2f},{c:.1f},th-07" for a, b, c in zip(times, temperature, humidity,
+                                                                strict=True)]
+    return "t,temperature_c,humidity_pct,sensor\n" + "\n".join(rows) + "\n"
 
 
 def office_map() -> HallwayMap:
@@ -67,7 +88,7 @@ def main() -> None:
         wobble_rad=0.05,
         wobble_period_s=3.0,
     )
-    odo = walk_odometry(
+    simulated = simulate_walk(
         hmap,
         walk,
         rng=rng,
@@ -77,9 +98,11 @@ def main() -> None:
         speed_variation=0.2,
         stop_probability=0.15,
     )
+    odo = simulated.odometry
     DATA.mkdir(parents=True, exist_ok=True)
     write_map_json(DATA / "office.json", hmap)
     write_odometry_csv(DATA / "demo_odometry.csv", odo)
+    (DATA / "demo_readings.csv").write_text(sensor_readings(simulated, rng))
     first = hmap.xy_m[walk[1]] - hmap.xy_m[walk[0]]
     truth = {
         "map": "office.json",
@@ -89,6 +112,8 @@ def main() -> None:
         "intersections": [hmap.ids[i] for i in walk],
         "noise": {k: getattr(noise, k) for k in noise.__dataclass_fields__},
         "seed": 20131,
+        "readings": "demo_readings.csv",
+        "cold_spot": {"x": COLD_SPOT[0], "y": COLD_SPOT[1], "hallway": "R0C4-R0C5"},
     }
     (DATA / "demo_truth.json").write_text(json.dumps(truth, indent=1) + "\n")
     print(

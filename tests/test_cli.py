@@ -204,7 +204,9 @@ def test_demo_finds_the_known_walk(tmp_path: Path, capsys: pytest.CaptureFixture
     printed = capsys.readouterr().out
     assert code == 0
     assert "the path found is the known walk" in printed
-    assert sorted(p.name for p in (tmp_path / "demo").iterdir()) == OUTPUTS
+    assert "the coldest metre of hallway is 0.5 m from the draughty window" in printed
+    assert sorted(p.name for p in (tmp_path / "demo").iterdir()) == sorted(
+        [*OUTPUTS, "readings.csv", "readings.geojson", "values.png"])
 
 
 def test_python_dash_m_runs(tmp_path: Path) -> None:

@@ -25,7 +25,7 @@ import logging
 from hallsnap.errors import HallsnapError, InputFileError, MapError, OdometryError, SnapError
 from hallsnap.map import HallwayMap, Moves
 from hallsnap.odometry import Odometry
-from hallsnap.path import Path, place_samples
+from hallsnap.path import SnappedPath, place_samples
 from hallsnap.pipeline import PathMatch, snap_odometry
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.simulate import OdometryNoise, random_walk, walk_odometry
@@ -55,11 +55,11 @@ __all__ = [
     "Odometry",
     "OdometryError",
     "OdometryNoise",
-    "Path",
     "PathMatch",
     "Segment",
     "SnapError",
     "SnapResult",
+    "SnappedPath",
     "SnappedSegment",
     "Start",
     "__version__",

@@ -9,23 +9,25 @@ traceback only with ``--debug``.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import logging
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from hallsnap import __version__, background
+from hallsnap import __version__
 from hallsnap.errors import HallsnapError
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.maps import read_map
 from hallsnap.io.odometry_csv import read_odometry_csv
-from hallsnap.io.results import path_geojson, summary_dict, write_path_csv
+from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
+from hallsnap.io.results import read_path
+from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
+from hallsnap.outputs import LocatedReadings, write_located, write_snap
 from hallsnap.pipeline import PathMatch, snap_odometry
 from hallsnap.snap import Method, MetricName, Start, start_at_node, start_at_pose
 
@@ -98,23 +100,56 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_snap_options(snap)
     snap.add_argument(
-        "--out",
+        "--readings",
         type=Path,
-        default=Path("hallsnap-out"),
-        metavar="DIR",
-        help="output folder (default: hallsnap-out)",
+        metavar="CSV",
+        help="also locate these timestamped readings (see hallsnap locate)",
     )
+    _add_readings_options(snap)
+    _add_out(snap, "hallsnap-out")
+    locate = sub.add_parser(
+        "locate", parents=[common], help="put timestamped readings on a snapped path"
+    )
+    locate.add_argument(
+        "path", type=Path, help="path.csv of a snap (path.geojson beside it helps)"
+    )
+    locate.add_argument("readings", type=Path, help="readings CSV with a time column")
+    locate.add_argument(
+        "--map",
+        type=Path,
+        metavar="MAP",
+        help="the hallway map (default: the one in summary.json beside PATH)",
+    )
+    _add_readings_options(locate)
+    _add_out(locate, "hallsnap-out")
     demo = sub.add_parser(
         "demo", parents=[common], help="run the whole job on the bundled office floor"
     )
-    demo.add_argument(
+    _add_out(demo, "hallsnap-demo")
+    return parser
+
+
+def _add_out(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
         "--out",
         type=Path,
-        default=Path("hallsnap-demo"),
+        default=Path(default),
         metavar="DIR",
-        help="output folder (default: hallsnap-demo)",
+        help=f"output folder (default: {default})",
     )
-    return parser
+
+
+def _add_readings_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--time-column",
+        default="t",
+        metavar="NAME",
+        help="the readings' time column, seconds on the odometry clock (default t)",
+    )
+    p.add_argument(
+        "--value", metavar="COLUMN", help="draw this column along the hallways (values.png)"
+    )
+    p.add_argument("--units", metavar="TEXT", help="units of --value, for the colour bar")
 
 
 def _add_snap_options(p: argparse.ArgumentParser) -> None:
@@ -165,7 +200,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stream=sys.stderr,
     )
     try:
-        return _demo(args) if args.command == "demo" else _snap(args)
+        return {"snap": _snap, "locate": _locate, "demo": _demo}[args.command](args)
     except HallsnapError as err:
         if args.debug:
             raise
@@ -211,48 +246,72 @@ def _run(
 
 
 def _snap(args: argparse.Namespace) -> int:
-    hmap = read_map(args.map)
-    match = _run(hmap, args.odometry, _starts(hmap, args), args)
-    written = _write_outputs(args.out, hmap, match, plot=not args.no_plot)
-    print(_describe(hmap, match, written))
+    hmap, match, found, files = _snap_and_write(args)
+    print(_describe(hmap, match))
+    if found is not None:
+        print(_describe_located(hmap, found, args.units))
+    print(_wrote(files))
     return 0
 
 
-def _write_outputs(out: Path, hmap: HallwayMap, match: PathMatch, *, plot: bool) -> list[Path]:
-    with OutputSet(out) as files:
-        wait = _start_report(files, hmap, match) if plot else None
-        summary = summary_dict(hmap, match.result)
-        files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-        write_path_csv(files.path("path.csv"), match.path)
-        geo = path_geojson(hmap, match.result, match.path)
-        files.path("path.geojson").write_text(json.dumps(geo) + "\n")
-        if wait is not None:
-            wait()
-    return files.written
+def _snap_and_write(
+    args: argparse.Namespace,
+) -> tuple[HallwayMap, PathMatch, LocatedReadings | None, OutputSet]:
+    """Read every input (so that bad input writes nothing), snap, write the outputs."""
+    hmap = read_map(args.map)
+    starts = _starts(hmap, args)
+    readings = _read_readings(args) if args.readings is not None else None
+    match = _run(hmap, args.odometry, starts, args)
+    with OutputSet(args.out) as files:
+        write_snap(files, hmap, match, args.map, plot=not args.no_plot)
+        found = None
+        if readings is not None:
+            found = write_located(
+                files, hmap, match.path, readings, value=args.value, units=args.units
+            )
+    return hmap, match, found, files
 
 
-def _start_report(
-    files: OutputSet, hmap: HallwayMap, match: PathMatch
-) -> Callable[[], None] | None:
-    """Start drawing report.png while the rest is written; without matplotlib, warn."""
-    if importlib.util.find_spec("matplotlib") is None:
-        print(
-            "warning: no report.png: it needs matplotlib: pip install 'hallsnap[plot]'",
-            file=sys.stderr,
-        )
-        return None
-    from hallsnap import plot
-
-    return background.start(plot.save_report, files.path("report.png"), hmap, match)
+def _locate(args: argparse.Namespace) -> int:
+    path = read_path(args.path)
+    hmap = read_map(args.map if args.map is not None else _map_of(args.path))
+    readings = _read_readings(args)
+    with OutputSet(args.out) as files:
+        found = write_located(files, hmap, path, readings, value=args.value, units=args.units)
+    print(_describe_located(hmap, found, args.units))
+    print(_wrote(files))
+    return 0
 
 
-def _describe(hmap: HallwayMap, match: PathMatch, written: Sequence[Path]) -> str:
+def _read_readings(args: argparse.Namespace) -> Readings:
+    """Read (and check) the readings before anything is written."""
+    readings = read_readings_csv(args.readings, time_column=args.time_column)
+    if args.value is not None:
+        column_values(readings, args.value)
+    return readings
+
+
+def _map_of(path_csv: Path) -> Path:
+    """The map a snap used, from the summary.json beside its path.csv."""
+    summary = Path(path_csv).with_name("summary.json")
+    try:
+        return Path(json.loads(summary.read_text(encoding="utf-8"))["map_file"])
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise HallsnapError(
+            f"{summary}: cannot tell which map {path_csv} was snapped onto; give --map MAP"
+        ) from err
+
+
+def _wrote(files: OutputSet) -> str:
+    return f"wrote {', '.join(sorted(p.name for p in files.written))} in {files.folder}/"
+
+
+def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     r = match.result
     ids = [hmap.ids[i] for i in r.intersections]
     route = " > ".join(ids if len(ids) <= 16 else [*ids[:8], "...", *ids[-7:]])
     motion = np.median([abs(s.motion_error) for s in r.segments]) * 100
     rotation = np.degrees(np.median([abs(s.rotation_error_rad) for s in r.segments]))
-    folder = written[0].parent if written else Path()
     return "\n".join(
         [
             f"snapped {len(match.odometry)} samples ({match.odometry.duration_s:.0f} s) in "
@@ -260,33 +319,68 @@ def _describe(hmap: HallwayMap, match: PathMatch, written: Sequence[Path]) -> st
             f"path: {route}",
             f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
             f"rotation {rotation:.1f} deg",
-            f"wrote {', '.join(sorted(p.name for p in written))} in {folder}/",
         ]
+    )
+
+
+def _describe_located(hmap: HallwayMap, found: LocatedReadings, units: str | None) -> str:
+    located = found.located
+    counts = {k: v for k, v in located_count(located).items() if v and k != "ok"}
+    text = f"located {int(located.ok.sum())} of {len(located)} readings" + "".join(
+        f"; {v} {k.replace('_', ' ')}" for k, v in counts.items()
+    )
+    if found.values is None:
+        return text
+    use = located.ok & np.isfinite(found.values)
+    if not use.any():
+        return text + f"\n{found.value}: no located values"
+    k = int(np.flatnonzero(use)[np.argmin(found.values[use])])
+    a, b = hmap.hallways[located.hallway[k]]
+    unit = f" {units}" if units else ""
+    return text + (
+        f"\n{found.value}: {found.values[use].min():.4g} to {found.values[use].max():.4g}"
+        f"{unit}; lowest at ({located.x[k]:.1f}, {located.y[k]:.1f}) m on hallway "
+        f"{hmap.ids[a]}-{hmap.ids[b]}"
     )
 
 
 def _demo(args: argparse.Namespace) -> int:
     data = resources.files("hallsnap") / "data"
-    with resources.as_file(data / "office.json") as map_path:
-        hmap = read_map(map_path)
     truth = json.loads((data / "demo_truth.json").read_text())
-    starts = start_at_node(hmap, truth["start"], float(np.radians(truth["heading_deg"])))
-    ns = argparse.Namespace(
-        method="greedy",
-        metric="relative",
-        straight_tolerance=10.0,
-        window=1.5,
-        min_turn=None,
-        min_length=None,
-        open_end=False,
-    )
-    with resources.as_file(data / "demo_odometry.csv") as odo_path:
-        match = _run(hmap, odo_path, starts, ns)
-    written = _write_outputs(args.out, hmap, match, plot=True)
-    print(_describe(hmap, match, written))
-    found = [hmap.ids[i] for i in match.result.intersections]
-    if found == truth["intersections"]:
-        print(f"the path found is the known walk ({len(found)} intersections)")
+    with resources.as_file(data) as folder:
+        argv = [
+            "snap",
+            str(folder / truth["map"]),
+            str(folder / truth["odometry"]),
+            "--start",
+            truth["start"],
+            "--heading",
+            str(truth["heading_deg"]),
+            "--readings",
+            str(folder / truth["readings"]),
+            "--value",
+            "temperature_c",
+            "--units",
+            "degC",
+            "--out",
+            str(args.out),
+        ]
+        snap_args = _parser().parse_args(argv)
+        hmap, match, found, files = _snap_and_write(snap_args)
+    print(_describe(hmap, match))
+    if found is not None and found.values is not None:
+        print(_describe_located(hmap, found, "degC"))
+        pieces, means = hallway_profile(hmap, found.located, found.values)
+        cold = pieces[np.argmin(means)].mean(axis=0)
+        spot = np.array([truth["cold_spot"]["x"], truth["cold_spot"]["y"]])
+        print(
+            f"the coldest metre of hallway is {np.hypot(*(cold - spot)):.1f} m from the "
+            f"draughty window at ({spot[0]:g}, {spot[1]:g}): see values.png"
+        )
+    print(_wrote(files))
+    ids = [hmap.ids[i] for i in match.result.intersections]
+    if ids == truth["intersections"]:
+        print(f"the path found is the known walk ({len(ids)} intersections)")
         return 0
     print("the path found differs from the known walk", file=sys.stderr)
     return 1

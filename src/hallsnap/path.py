@@ -21,13 +21,13 @@ from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.snap.result import SnapResult
 
-__all__ = ["Path", "place_samples"]
+__all__ = ["SnappedPath", "place_samples"]
 
 FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class Path:
+class SnappedPath:
     """Poses in the map frame, one per odometry sample.
 
     Attributes
@@ -53,7 +53,7 @@ class Path:
 
 def place_samples(
     hmap: HallwayMap, odometry: Odometry, result: SnapResult, *, open_end: bool = False
-) -> Path:
+) -> SnappedPath:
     """Place every odometry sample on the snapped path.
 
     Parameters
@@ -69,7 +69,7 @@ def place_samples(
 
     Returns
     -------
-    Path
+    SnappedPath
     """
     vx, vy, v_arc, seg_vertex = _polyline(hmap, result)
     seg_arc = v_arc[seg_vertex]
@@ -92,7 +92,7 @@ def place_samples(
     # the first sample at each vertex
     reached = np.searchsorted(np.maximum.accumulate(arc), v_arc - 1e-9, side="left")
     vt = odometry.t[np.minimum(reached, arc.size - 1)]
-    return Path(odometry.t, x, y, piece_heading[piece], np.column_stack([vx, vy]), vt)
+    return SnappedPath(odometry.t, x, y, piece_heading[piece], np.column_stack([vx, vy]), vt)
 
 
 def _polyline(

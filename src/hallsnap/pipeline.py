@@ -22,7 +22,7 @@ import numpy as np
 
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
-from hallsnap.path import Path, place_samples
+from hallsnap.path import SnappedPath, place_samples
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.snap import Method, Metric, MetricName, SnapResult, Start, snap
 
@@ -44,14 +44,14 @@ class PathMatch:
         Its straight segments.
     result : SnapResult
         The run chosen for each segment.
-    path : Path
+    path : SnappedPath
         A map pose for every odometry sample.
     """
 
     odometry: Odometry
     segments: tuple[Segment, ...]
     result: SnapResult
-    path: Path
+    path: SnappedPath
 
 
 def turn_threshold_rad(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0) -> float:

@@ -15,13 +15,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.errors import MissingExtraError
+from hallsnap.locate import Located, hallway_profile
 from hallsnap.map import HallwayMap
 from hallsnap.pipeline import PathMatch
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["plot_corrections", "plot_map", "plot_report", "plot_trajectory", "save_report"]
+__all__ = [
+    "plot_corrections",
+    "plot_map",
+    "plot_report",
+    "plot_trajectory",
+    "plot_values",
+    "save_report",
+    "save_values_map",
+]
 
 MAX_POINTS = 20_000
 RAW_COLOUR, PATH_COLOUR, MAP_COLOUR = "#d62728", "#2ca02c", "#b0b0b0"
@@ -156,5 +165,75 @@ def save_report(path: str | os.PathLike[str], hmap: HallwayMap, match: PathMatch
     top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
     plot_report(hmap, match, top)
     plot_corrections(match, bottom)
+    FigureCanvasAgg(fig)
+    fig.savefig(os.fspath(path), format="png", dpi=110)
+
+
+def plot_values(
+    hmap: HallwayMap,
+    located: Located,
+    values: NDArray[np.float64],
+    ax: Axes | None = None,
+    *,
+    label: str = "value",
+    bin_m: float = 1.0,
+) -> Axes:
+    """The readings over the map: a per-metre profile along each hallway, and the points.
+
+    The hallways are drawn thick, coloured by the mean of the readings in every metre;
+    each reading is a small dot of its own value on top.  One colour bar for both.
+    """
+    ax = plot_map(hmap, ax, labels=True)
+    finite = values[located.ok & np.isfinite(values)]
+    if finite.size == 0:
+        ax.set_title("no located readings with a value", fontsize=9)
+        return ax
+    from matplotlib.colors import Normalize
+
+    norm = Normalize(float(finite.min()), float(finite.max()))
+    pieces, means = hallway_profile(hmap, located, values, bin_m=bin_m)
+    profile = _lines(
+        pieces, array=means, cmap="coolwarm", norm=norm, linewidths=7, zorder=3, capstyle="butt"
+    )
+    ax.add_collection(profile)
+    ok = np.flatnonzero(located.ok & np.isfinite(values))
+    step = max(1, int(np.ceil(ok.size / 50_000)))
+    ax.scatter(
+        located.x[ok[::step]],
+        located.y[ok[::step]],
+        c=values[ok[::step]],
+        s=4,
+        cmap="coolwarm",
+        norm=norm,
+        zorder=4,
+        linewidths=0,
+    )
+    ax.figure.colorbar(profile, ax=ax, label=label, shrink=0.8)
+    ax.set_title(
+        f"{label}: {ok.size} located readings, mean per {bin_m:g} m of hallway", fontsize=9
+    )
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    return ax
+
+
+def save_values_map(
+    path: str | os.PathLike[str],
+    hmap: HallwayMap,
+    located: Located,
+    values: NDArray[np.float64],
+    *,
+    label: str = "value",
+) -> None:
+    """Write :func:`plot_values` as a PNG to ``path``, without touching pyplot's state."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as err:
+        raise MissingExtraError(
+            "the values map needs matplotlib: pip install 'hallsnap[plot]'"
+        ) from err
+    fig = Figure(figsize=(9, 7), layout="constrained")
+    plot_values(hmap, located, values, fig.subplots(), label=label)
     FigureCanvasAgg(fig)
     fig.savefig(os.fspath(path), format="png", dpi=110)

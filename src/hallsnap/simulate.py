@@ -35,7 +35,14 @@ from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 
-__all__ = ["OdometryNoise", "random_walk", "walk_headings", "walk_odometry"]
+__all__ = [
+    "OdometryNoise",
+    "SimulatedWalk",
+    "random_walk",
+    "simulate_walk",
+    "walk_headings",
+    "walk_odometry",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -70,6 +77,31 @@ class OdometryNoise:
     rotation_noise_rad: float = 0.0
     wobble_rad: float = 0.0
     wobble_period_s: float = 4.0
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SimulatedWalk:
+    """A simulated log and what really happened.
+
+    Attributes
+    ----------
+    odometry : Odometry
+        What the sensor logged (with noise).
+    truth : Odometry
+        The true motion, sample for sample; :meth:`true_poses` integrates it.
+    x0_m, y0_m, heading0_rad : float
+        The start pose.
+    """
+
+    odometry: Odometry
+    truth: Odometry
+    x0_m: float
+    y0_m: float
+    heading0_rad: float
+
+    def true_poses(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The true ``x, y, theta`` after every sample."""
+        return self.truth.dead_reckon(self.x0_m, self.y0_m, self.heading0_rad)
 
 
 def random_walk(
@@ -111,7 +143,7 @@ def walk_headings(hmap: HallwayMap, walk: Sequence[int]) -> FloatArray:
     return np.asarray(np.arctan2(d[:, 1], d[:, 0]), dtype=np.float64)
 
 
-def walk_odometry(
+def simulate_walk(
     hmap: HallwayMap,
     walk: Sequence[str | int],
     *,
@@ -124,8 +156,8 @@ def walk_odometry(
     stop_probability: float = 0.0,
     stop_s: float = 5.0,
     start_heading_rad: float | None = None,
-) -> Odometry:
-    """The odometry log of a device following ``walk``.
+) -> SimulatedWalk:
+    """A device following ``walk``: the odometry it logs, and the truth.
 
     Parameters
     ----------
@@ -147,8 +179,8 @@ def walk_odometry(
 
     Returns
     -------
-    Odometry
-        Starting with one sample of no motion at t = 0.
+    SimulatedWalk
+        Its logs start with one sample of no motion at t = 0.
     """
     nodes = _walk_indices(hmap, walk)
     headings = walk_headings(hmap, nodes)
@@ -168,7 +200,40 @@ def walk_odometry(
     dm = np.concatenate([p[0] for p in pieces])
     dr = np.concatenate([p[1] for p in pieces])
     t = np.arange(dm.size, dtype=np.float64) * dt
-    return _add_noise(t, dm, dr, noise or OdometryNoise(), rng)
+    truth = Odometry(t, dm, dr)
+    start = hmap.xy_m[nodes[0]]
+    logged = _add_noise(t, dm, dr, noise or OdometryNoise(), rng)
+    return SimulatedWalk(logged, truth, float(start[0]), float(start[1]), float(previous))
+
+
+def walk_odometry(
+    hmap: HallwayMap,
+    walk: Sequence[str | int],
+    *,
+    rng: np.random.Generator,
+    noise: OdometryNoise | None = None,
+    rate_hz: float = 20.0,
+    speed_mps: float = 1.0,
+    speed_variation: float = 0.0,
+    turn_rate_rad_s: float = 1.5,
+    stop_probability: float = 0.0,
+    stop_s: float = 5.0,
+    start_heading_rad: float | None = None,
+) -> Odometry:
+    """The odometry log of a device following ``walk``: :func:`simulate_walk`'s log."""
+    return simulate_walk(
+        hmap,
+        walk,
+        rng=rng,
+        noise=noise,
+        rate_hz=rate_hz,
+        speed_mps=speed_mps,
+        speed_variation=speed_variation,
+        turn_rate_rad_s=turn_rate_rad_s,
+        stop_probability=stop_probability,
+        stop_s=stop_s,
+        start_heading_rad=start_heading_rad,
+    ).odometry
 
 
 def _walk_indices(hmap: HallwayMap, walk: Sequence[str | int]) -> list[int]:

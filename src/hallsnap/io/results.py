@@ -10,20 +10,22 @@
 
 from __future__ import annotations
 
+import json
 import os
+import pathlib
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.errors import OdometryError
+from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
 from hallsnap.io.textfmt import write_csv
 from hallsnap.map import HallwayMap
-from hallsnap.path import Path
+from hallsnap.path import SnappedPath
 from hallsnap.snap.result import SnapResult
 
-__all__ = ["path_geojson", "read_path_csv", "summary_dict", "write_path_csv"]
+__all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_path_csv"]
 
 
 def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
@@ -62,7 +64,7 @@ def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
     }
 
 
-def write_path_csv(path: str | os.PathLike[str], poses: Path) -> None:
+def write_path_csv(path: str | os.PathLike[str], poses: SnappedPath) -> None:
     """Write ``t,x,y,theta`` (microseconds, 0.1 mm, microradians)."""
     columns = [(poses.t, 6), (poses.x, 4), (poses.y, 4), (poses.theta, 6)]
     with open_atomic(path) as f:
@@ -81,7 +83,43 @@ def read_path_csv(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], ..
     return tuple(np.ascontiguousarray(c) for c in data.T)
 
 
-def path_geojson(hmap: HallwayMap, result: SnapResult, poses: Path) -> dict[str, Any]:
+def read_path(path: str | os.PathLike[str]) -> SnappedPath:
+    """Read a snapped path back: ``path.csv`` and, beside it, ``path.geojson``.
+
+    ``path.geojson`` gives the polyline's vertices and their times, so that positions
+    between samples are interpolated along the hallways even at turns.  Without it every
+    sample is taken as a vertex, which cuts corners by at most a sample's travel.
+    Rows with NaN positions (no position there) are allowed.
+    """
+    p = check_readable(path, "path")
+    t, x, y, theta = read_path_csv(p)
+    geo = p.with_name("path.geojson") if p.name == "path.csv" else p.with_suffix(".geojson")
+    if geo.is_file():
+        xy, vt = _vertices(geo)
+    else:
+        ok = np.isfinite(x) & np.isfinite(y)
+        xy, vt = np.column_stack([x[ok], y[ok]]), t[ok]
+    return SnappedPath(t, x, y, theta, xy, vt)
+
+
+def _vertices(geo: pathlib.Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    try:
+        doc = json.loads(geo.read_text(encoding="utf-8"))
+        line = next(f for f in doc["features"] if f["geometry"]["type"] == "LineString")
+        xy = np.asarray(line["geometry"]["coordinates"], dtype=np.float64).reshape(-1, 2)
+        vt = np.asarray(line["properties"]["times"], dtype=np.float64)
+    except (ValueError, KeyError, TypeError, StopIteration) as err:
+        raise InputFileError(
+            f"{geo}: expected hallsnap's path.geojson (a LineString with 'times')"
+        ) from err
+    if vt.shape != (xy.shape[0],):
+        raise InputFileError(
+            f"{geo}: expected one time per vertex, got {vt.size} for {xy.shape[0]}"
+        )
+    return xy, vt
+
+
+def path_geojson(hmap: HallwayMap, result: SnapResult, poses: SnappedPath) -> dict[str, Any]:
     """The path as a GeoJSON FeatureCollection (coordinates in metres, map frame)."""
     line = {
         "type": "Feature",

@@ -1,0 +1,287 @@
+r"""Sensor readings as CSV in, located readings as CSV and GeoJSON out.
+
+A readings file is any CSV with a header and one time column (seconds, on the odometry's
+clock); every other column is carried through untouched.  ``readings.csv`` is the input,
+row for row with every field's text unchanged (quoted only where CSV needs it), with the
+located columns appended: ``x``, ``y`` (m, map
+frame), ``hallway`` (``FROM-TO`` ids; the offset is measured from ``FROM``), ``offset_m``
+and ``status`` (``ok``, ``before_path``, ``after_path`` or ``off_map``; the position columns
+are empty unless ``ok``).  A located column whose name the input already uses gets the
+suffix ``_located``.  ``readings.geojson`` has one Point per located reading, with every
+input column as a property, typed (integers, numbers, or strings; empty is null).
+
+Examples
+--------
+>>> import pathlib, tempfile
+>>> p = pathlib.Path(tempfile.mkdtemp()) / "r.csv"
+>>> _ = p.write_text("t,temp_c,note\n1.5,20.1,door\n2.0,19.8,\n")
+>>> r = read_readings_csv(p)
+>>> r.t.tolist(), r.header
+([1.5, 2.0], ('t', 'temp_c', 'note'))
+>>> column_values(r, "temp_c").tolist()
+[20.1, 19.8]
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.errors import InputFileError, OdometryError
+from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.textfmt import format_csv
+from hallsnap.locate import Located, ReadingStatus
+from hallsnap.map import HallwayMap
+
+__all__ = [
+    "Readings",
+    "column_values",
+    "read_readings_csv",
+    "readings_geojson_lines",
+    "write_readings_csv",
+    "write_readings_geojson",
+]
+
+LOCATED_COLUMNS = ("x", "y", "hallway", "offset_m", "status")
+_INT = re.compile(r"^[+-]?\d+$")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Readings:
+    """The rows of a readings file, kept as text, and their times.
+
+    Attributes
+    ----------
+    header : tuple of str
+        Column names as written.
+    rows : list of list of str
+        Every data row's fields, as text.
+    t : ndarray, shape (k,)
+        The time column, parsed.
+    time_column : str
+        Its name.
+    lines : tuple of int
+        The file line of each row, for messages.
+    """
+
+    header: tuple[str, ...]
+    rows: list[list[str]]
+    t: NDArray[np.float64]
+    time_column: str
+    lines: tuple[int, ...]
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+
+def read_readings_csv(path: str | os.PathLike[str], *, time_column: str = "t") -> Readings:
+    """Read a readings CSV: any columns, one of them the time.
+
+    Raises
+    ------
+    InputFileError
+        Missing file, a directory, binary or undecodable data.
+    OdometryError
+        No header, no time column, a row with the wrong number of fields, or a time that
+        is not a finite number; the message names the line.
+    """
+    p = check_readable(path, "readings")
+    text = _decode(p)
+    records = list(_records(text))
+    if not records or not any(f.strip() for f in records[0][1]):
+        raise OdometryError(f"{p}: empty file; expected a header line with a time column")
+    header = tuple(records[0][1])
+    k = _time_index(p, header, time_column)
+    rows, numbers = [], []
+    for line, fields in records[1:]:
+        if len(fields) != len(header):
+            raise OdometryError(
+                f"{p} line {line}: expected {len(header)} fields, got {len(fields)}"
+            )
+        rows.append(fields)
+        numbers.append(line)
+    t = _times(p, [r[k] for r in rows], numbers, header[k])
+    return Readings(header, rows, t, header[k], tuple(numbers))
+
+
+def _decode(p: Path) -> str:
+    data = p.read_bytes()
+    if b"\0" in data[:65536]:
+        raise InputFileError(f"{p}: expected a text CSV file, got binary data")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = data[: err.start].count(b"\n") + 1
+        raise InputFileError(
+            f"{p} line {line}: expected UTF-8 text, got undecodable bytes"
+        ) from err
+
+
+def _records(text: str) -> Iterator[tuple[int, list[str]]]:
+    """``(line, fields)`` of every non-blank row; quoted fields only cost time if present."""
+    if '"' not in text:
+        for n, line in enumerate(text.splitlines(), start=1):
+            if line.strip():
+                yield n, line.split(",")
+        return
+    reader = csv.reader(io.StringIO(text, newline=""))
+    for fields in reader:
+        if any(f.strip() for f in fields):
+            yield reader.line_num, fields
+
+
+def _time_index(p: Path, header: tuple[str, ...], time_column: str) -> int:
+    names = [h.strip().lower() for h in header]
+    if time_column.strip().lower() not in names:
+        raise OdometryError(
+            f"{p} line 1: no time column {time_column!r}; found {', '.join(header)}"
+        )
+    return names.index(time_column.strip().lower())
+
+
+def _times(p: Path, text: list[str], lines: list[int], name: str) -> NDArray[np.float64]:
+    if not text:
+        raise OdometryError(f"{p}: header only; expected readings after line 1")
+    try:
+        t = np.array(text, dtype=np.float64)
+    except ValueError:
+        t = np.array([_number_or_nan(s) for s in text])
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        k = int(bad[0])
+        raise OdometryError(
+            f"{p} line {lines[k]}: column {name}: expected a finite time, got {text[k]!r}"
+        )
+    return t
+
+
+def _number_or_nan(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return float("nan")
+
+
+def column_values(readings: Readings, name: str) -> NDArray[np.float64]:
+    """A column as numbers (NaN where empty or not a number), for colouring a map.
+
+    Raises
+    ------
+    OdometryError
+        If there is no such column, or none of its values is a number.
+    """
+    names = [h.strip().lower() for h in readings.header]
+    if name.strip().lower() not in names:
+        raise OdometryError(
+            f"value column {name!r}: not in the readings; found {', '.join(readings.header)}"
+        )
+    k = names.index(name.strip().lower())
+    values = np.array([_number_or_nan(r[k]) for r in readings.rows])
+    if not np.isfinite(values).any():
+        raise OdometryError(f"value column {name!r}: expected numbers, found none")
+    return values
+
+
+def _located_header(readings: Readings) -> list[str]:
+    taken = {h.strip().lower() for h in readings.header}
+    return [c if c not in taken else f"{c}_located" for c in LOCATED_COLUMNS]
+
+
+def _hallway_names(hmap: HallwayMap, located: Located) -> list[str]:
+    names = [f"{hmap.ids[a]}-{hmap.ids[b]}" for a, b in hmap.hallways.tolist()]
+    return [names[h] if h >= 0 else "" for h in located.hallway.tolist()]
+
+
+def _numbers(values: NDArray[np.float64], decimals: int) -> list[str]:
+    """Fixed-point text, empty for NaN."""
+    finite = np.isfinite(values)
+    text = format_csv(["v"], [(np.where(finite, values, 0.0), decimals)]).decode()
+    out = text.split("\n")[1:-1]
+    return [s if f else "" for s, f in zip(out, finite.tolist(), strict=True)]
+
+
+def write_readings_csv(
+    path: str | os.PathLike[str], readings: Readings, located: Located, hmap: HallwayMap
+) -> None:
+    """Write the readings with their located columns appended."""
+    extra = zip(
+        _numbers(located.x, 4),
+        _numbers(located.y, 4),
+        _hallway_names(hmap, located),
+        _numbers(located.offset_m, 4),
+        located.status.tolist(),
+        strict=True,
+    )
+    with open_atomic(path) as f:
+        text = io.TextIOWrapper(f, encoding="utf-8", newline="")
+        writer = csv.writer(text, lineterminator="\n")
+        writer.writerow([*readings.header, *_located_header(readings)])
+        writer.writerows(row + list(more) for row, more in zip(readings.rows, extra, strict=True))
+        text.flush()
+        text.detach()
+
+
+def _typed(values: list[str]) -> list[Any]:
+    """A column's values as JSON-ready Python: all integers, all numbers, or strings."""
+    present = [v.strip() for v in values if v.strip()]
+    if present and all(_INT.match(v) for v in present):
+        return [int(v) if v.strip() else None for v in values]
+    try:
+        numbers = [float(v) if v.strip() else None for v in values]
+    except ValueError:
+        return [v if v.strip() else None for v in values]
+    return [n if n is None or np.isfinite(n) else None for n in numbers]
+
+
+def readings_geojson_lines(
+    readings: Readings, located: Located, hmap: HallwayMap
+) -> Iterator[str]:
+    """The GeoJSON text of the located readings, piece by piece (to stream to a file)."""
+    columns = [_typed([r[k] for r in readings.rows]) for k in range(len(readings.header))]
+    names = _hallway_names(hmap, located)
+    keys = [*readings.header, *_located_header(readings)[2:4]]
+    yield '{"type": "FeatureCollection", "properties": {"units": "m"}, "features": [\n'
+    first = True
+    for i in np.flatnonzero(located.ok).tolist():
+        props = dict(
+            zip(
+                keys,
+                [*(c[i] for c in columns), names[i], round(float(located.offset_m[i]), 4)],
+                strict=True,
+            )
+        )
+        feature = {
+            "type": "Feature",
+            "properties": props,
+            "geometry": {
+                "type": "Point",
+                "coordinates": [round(float(located.x[i]), 4), round(float(located.y[i]), 4)],
+            },
+        }
+        yield ("" if first else ",\n") + json.dumps(feature)
+        first = False
+    yield "\n]}\n"
+
+
+def write_readings_geojson(
+    path: str | os.PathLike[str], readings: Readings, located: Located, hmap: HallwayMap
+) -> None:
+    """Write the located readings as GeoJSON Points (metres, map frame)."""
+    with open_atomic(path) as f:
+        for piece in readings_geojson_lines(readings, located, hmap):
+            f.write(piece.encode())
+
+
+def located_count(located: Located) -> dict[str, int]:
+    """How many readings have each status."""
+    return {s.value: int(np.count_nonzero(located.status == s.value)) for s in ReadingStatus}

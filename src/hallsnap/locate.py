@@ -1,0 +1,196 @@
+"""Give timestamped readings a place on the map (paper, section 1: mapping what a device senses).
+
+A :class:`~hallsnap.path.SnappedPath` says where the device was at each odometry sample.
+A reading taken at time ``t`` lies on the path between the two samples around ``t``; it is
+placed by interpolating the distance travelled *along the path* (not x and y, which would
+cut corners at turns), then finding the hallway that stretch of path lies on and the
+offset along it from the hallway's first end (as the map lists it).
+
+Readings outside the path's time span get no position (status ``before_path`` or
+``after_path``), nor do readings between two samples of which one has no position (status
+``off_map``, for a path that leaves the map); nothing is extrapolated.
+
+Examples
+--------
+>>> import numpy as np
+>>> from hallsnap import HallwayMap, snap_odometry, start_at_node, walk_odometry
+>>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 20, 0), ("C", 20, 10)],
+...                                [("A", "B"), ("B", "C")])
+>>> odo = walk_odometry(hmap, ["A", "B", "C"], rng=np.random.default_rng(0))
+>>> path = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0)).path
+>>> found = locate_readings(hmap, path, [5.0, 25.0, 99.0])
+>>> found.x.round(2).tolist(), found.status.tolist()
+([5.0, 20.0, nan], ['ok', 'ok', 'after_path'])
+>>> [hmap.ids[i] for i in hmap.hallways[found.hallway[:2]].ravel()], found.offset_m[:2].round(2)
+(['A', 'B', 'B', 'C'], array([5.  , 3.95]))
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hallsnap.errors import OdometryError
+from hallsnap.map import HallwayMap
+from hallsnap.path import SnappedPath
+
+__all__ = ["Located", "ReadingStatus", "hallway_profile", "locate_readings"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+class ReadingStatus(str, Enum):
+    """Why a reading has, or has not, a position."""
+
+    OK = "ok"
+    BEFORE_PATH = "before_path"
+    AFTER_PATH = "after_path"
+    OFF_MAP = "off_map"
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Located:
+    """Where each reading was taken.
+
+    Attributes
+    ----------
+    x, y : ndarray, shape (k,)
+        Position in the map frame (m); NaN where the reading has none.
+    hallway : ndarray of int, shape (k,)
+        Row of ``hmap.hallways`` the reading lies on; -1 where it has no position.
+    offset_m : ndarray, shape (k,)
+        Distance along that hallway from its first intersection; NaN without a position.
+    status : ndarray of str, shape (k,)
+        A :class:`ReadingStatus` value per reading.
+    """
+
+    x: FloatArray
+    y: FloatArray
+    hallway: IntArray
+    offset_m: FloatArray
+    status: NDArray[np.str_]
+
+    def __len__(self) -> int:
+        return int(self.x.size)
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        """Which readings have a position."""
+        return np.asarray(self.status == ReadingStatus.OK.value)
+
+
+def locate_readings(hmap: HallwayMap, path: SnappedPath, t: ArrayLike) -> Located:
+    """Place readings taken at times ``t`` on a snapped path.
+
+    Parameters
+    ----------
+    hmap : HallwayMap
+        The map the path was snapped onto.
+    path : SnappedPath
+        From :func:`hallsnap.place_samples` or :func:`hallsnap.io.read_path`.
+    t : array_like, shape (k,)
+        Reading times, seconds, on the odometry's clock; any order.
+
+    Returns
+    -------
+    Located
+    """
+    times = np.asarray(t, dtype=np.float64)
+    if times.ndim != 1 or not np.isfinite(times).all():
+        raise OdometryError("reading times: expected a 1-D array of finite numbers")
+    arc = _sample_arc(path)
+    status = _status(path, times)
+    ok = status == ReadingStatus.OK.value
+    at = np.interp(times[ok], path.t, arc)
+    vx, vy, v_arc = path.vertices_xy_m[:, 0], path.vertices_xy_m[:, 1], _vertex_arc(path)
+    piece = np.clip(np.searchsorted(v_arc, at, side="right") - 1, 0, max(v_arc.size - 2, 0))
+    x = np.full(times.size, np.nan)
+    y = np.full(times.size, np.nan)
+    x[ok], y[ok] = np.interp(at, v_arc, vx), np.interp(at, v_arc, vy)
+    hallway = np.full(times.size, -1, dtype=np.int64)
+    hallway[ok] = _piece_hallways(hmap, path)[piece]
+    start = hmap.xy_m[hmap.hallways[np.maximum(hallway, 0), 0]]
+    offset = np.where(ok, np.hypot(x - start[:, 0], y - start[:, 1]), np.nan)
+    return Located(x, y, hallway, offset, status)
+
+
+def _status(path: SnappedPath, times: FloatArray) -> NDArray[np.str_]:
+    status = np.full(times.size, ReadingStatus.OK.value, dtype="<U11")
+    status[times < path.t[0]] = ReadingStatus.BEFORE_PATH.value
+    status[times > path.t[-1]] = ReadingStatus.AFTER_PATH.value
+    missing = ~np.isfinite(path.x) | ~np.isfinite(path.y)
+    if missing.any():
+        inside = (times >= path.t[0]) & (times <= path.t[-1])
+        after = np.clip(np.searchsorted(path.t, times, side="left"), 0, path.t.size - 1)
+        before = np.clip(np.searchsorted(path.t, times, side="right") - 1, 0, path.t.size - 1)
+        status[inside & (missing[after] | missing[before])] = ReadingStatus.OFF_MAP.value
+    return status
+
+
+def _vertex_arc(path: SnappedPath) -> FloatArray:
+    step = np.hypot(*np.diff(path.vertices_xy_m, axis=0).T)
+    return np.concatenate([[0.0], np.cumsum(step)])
+
+
+def _sample_arc(path: SnappedPath) -> FloatArray:
+    """Distance along the path's polyline of every sample.
+
+    Between the times of vertex ``k`` and ``k + 1`` a sample is on piece ``k``, so its arc
+    is that piece's start plus its distance from vertex ``k``: exact at turns, where the
+    straight line between two samples would cut the corner.
+    """
+    v = path.vertices_xy_m
+    v_arc = _vertex_arc(path)
+    if v.shape[0] < 2:
+        return np.zeros(path.t.size)
+    piece = np.clip(np.searchsorted(path.vertices_t, path.t, side="right") - 1, 0, v.shape[0] - 2)
+    along = np.hypot(path.x - v[piece, 0], path.y - v[piece, 1])
+    length = np.diff(v_arc)[piece]
+    return np.asarray(v_arc[piece] + np.minimum(along, length), dtype=np.float64)
+
+
+def _piece_hallways(hmap: HallwayMap, path: SnappedPath) -> IntArray:
+    """The hallway each piece of the path's polyline lies on: the nearest to its middle."""
+    v = path.vertices_xy_m
+    if v.shape[0] < 2:
+        v = np.vstack([v, v])
+    middle = (v[:-1] + v[1:]) / 2
+    a = hmap.xy_m[hmap.hallways[:, 0]]
+    d = hmap.xy_m[hmap.hallways[:, 1]] - a
+    out = np.empty(middle.shape[0], dtype=np.int64)
+    for lo in range(0, middle.shape[0], 4096):  # bounded memory on large maps
+        m = middle[lo : lo + 4096, None, :]
+        u = np.clip(((m - a) * d).sum(axis=2) / (d**2).sum(axis=1), 0.0, 1.0)
+        gap = np.hypot(*(m - (a + u[..., None] * d)).transpose(2, 0, 1))
+        out[lo : lo + 4096] = np.argmin(gap, axis=1)
+    return out
+
+
+def hallway_profile(
+    hmap: HallwayMap, located: Located, values: NDArray[np.float64], *, bin_m: float = 1.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean value per ``bin_m`` of every hallway, as line pieces and their values.
+
+    Returns
+    -------
+    pieces : ndarray, shape (k, 2, 2)
+        Start and end of each occupied bin, along its hallway.
+    means : ndarray, shape (k,)
+        The mean of the readings in it.
+    """
+    use = located.ok & np.isfinite(values)
+    hall = located.hallway[use]
+    length = hmap.hallway_lengths_m()
+    bins = np.minimum(np.floor(located.offset_m[use] / bin_m), np.floor(length[hall] / bin_m))
+    key, which = np.unique(np.column_stack([hall, bins]), axis=0, return_inverse=True)
+    means = np.bincount(which.ravel(), weights=values[use]) / np.bincount(which.ravel())
+    h, b = key[:, 0].astype(np.int64), key[:, 1]
+    a = hmap.xy_m[hmap.hallways[h, 0]]
+    unit = (hmap.xy_m[hmap.hallways[h, 1]] - a) / length[h, None]
+    lo = np.minimum(b * bin_m, length[h])[:, None]
+    hi = np.minimum((b + 1) * bin_m, length[h])[:, None]
+    return np.stack([a + lo * unit, a + hi * unit], axis=1), means

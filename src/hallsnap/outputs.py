@@ -1,0 +1,103 @@
+"""The result files of a run, written together or not at all (used by the command line).
+
+:func:`write_snap` writes ``summary.json``, ``path.csv``, ``path.geojson`` and
+``report.png`` (drawn in a background worker meanwhile); :func:`write_located` writes
+``readings.csv``, ``readings.geojson`` and, for a value column, ``values.png``.  Both write
+into an :class:`~hallsnap.io.atomic.OutputSet`, which publishes every file at the end or,
+if anything fails, none.  Pictures need the ``plot`` extra; without it they are skipped
+with a warning on stderr.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap import background
+from hallsnap.io.atomic import OutputSet
+from hallsnap.io.readings import (
+    Readings,
+    column_values,
+    write_readings_csv,
+    write_readings_geojson,
+)
+from hallsnap.io.results import path_geojson, summary_dict, write_path_csv
+from hallsnap.locate import Located, locate_readings
+from hallsnap.map import HallwayMap
+from hallsnap.path import SnappedPath
+from hallsnap.pipeline import PathMatch
+
+__all__ = ["LocatedReadings", "write_located", "write_snap"]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LocatedReadings:
+    """Readings, where they were taken, and the value column that was mapped (if any)."""
+
+    readings: Readings
+    located: Located
+    value: str | None
+    values: NDArray[np.float64] | None
+
+
+def write_snap(
+    files: OutputSet, hmap: HallwayMap, match: PathMatch, map_file: Path, *, plot: bool
+) -> None:
+    """Stage the files of a snap; ``summary.json`` records which map was used."""
+    wait = _start_report(files, hmap, match) if plot else None
+    summary = {**summary_dict(hmap, match.result), "map_file": str(map_file.resolve())}
+    files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    write_path_csv(files.path("path.csv"), match.path)
+    geo = path_geojson(hmap, match.result, match.path)
+    files.path("path.geojson").write_text(json.dumps(geo) + "\n")
+    if wait is not None:
+        wait()
+
+
+def write_located(
+    files: OutputSet,
+    hmap: HallwayMap,
+    path: SnappedPath,
+    readings: Readings,
+    *,
+    value: str | None,
+    units: str | None,
+) -> LocatedReadings:
+    """Locate ``readings`` on ``path`` and stage their files (and the values map)."""
+    located = locate_readings(hmap, path, readings.t)
+    write_readings_csv(files.path("readings.csv"), readings, located, hmap)
+    write_readings_geojson(files.path("readings.geojson"), readings, located, hmap)
+    values = column_values(readings, value) if value is not None else None
+    if values is not None and _have_matplotlib("values.png"):
+        from hallsnap import plot
+
+        label = f"{value} ({units})" if units else str(value)
+        plot.save_values_map(files.path("values.png"), hmap, located, values, label=label)
+    return LocatedReadings(readings, located, value, values)
+
+
+def _start_report(
+    files: OutputSet, hmap: HallwayMap, match: PathMatch
+) -> Callable[[], None] | None:
+    """Start drawing report.png while the rest is written; without matplotlib, warn."""
+    if not _have_matplotlib("report.png"):
+        return None
+    from hallsnap import plot
+
+    return background.start(plot.save_report, files.path("report.png"), hmap, match)
+
+
+def _have_matplotlib(what: str) -> bool:
+    if importlib.util.find_spec("matplotlib") is not None:
+        return True
+    print(
+        f"warning: no {what}: it needs matplotlib: pip install 'hallsnap[plot]'", file=sys.stderr
+    )
+    return False
