@@ -206,7 +206,8 @@ def test_demo_finds_the_known_walk(tmp_path: Path, capsys: pytest.CaptureFixture
     assert "the path found is the known walk" in printed
     assert "the coldest metre of hallway is 0.5 m from the draughty window" in printed
     assert sorted(p.name for p in (tmp_path / "demo").iterdir()) == sorted(
-        [*OUTPUTS, "readings.csv", "readings.geojson", "values.png"])
+        [*OUTPUTS, "readings.csv", "readings.geojson", "values.png"]
+    )
 
 
 def test_python_dash_m_runs(tmp_path: Path) -> None:
@@ -253,3 +254,64 @@ def test_a_non_number_window_names_the_option(
 ) -> None:
     assert run(["snap", *map(str, grid_files), "--start", "00", "--window", "wide"]) == 2
     assert "argument --window: expected a number, got 'wide'" in capsys.readouterr().err
+
+
+def test_a_new_run_removes_stale_outputs(grid_files: tuple[Path, Path], tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out)]) == 0
+    assert (out / "report.png").exists()
+    assert (
+        main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out), "--no-plot"]) == 0
+    )
+    assert sorted(p.name for p in out.iterdir()) == ["path.csv", "path.geojson", "summary.json"]
+
+
+def test_a_failed_write_leaves_nothing_behind(
+    grid_files: tuple[Path, Path],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    import time
+
+    from hallsnap import HallsnapError, outputs
+
+    def broken(*_: object) -> None:
+        raise HallsnapError("disk full (simulated)")
+
+    monkeypatch.setattr(outputs, "write_path_csv", broken)
+    out = tmp_path / "out"
+    assert main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out)]) == 2
+    time.sleep(0.5)  # a report worker left running would write by now
+    assert not out.exists()
+    assert "disk full (simulated)" in capsys.readouterr().err
+
+
+def test_an_unwritable_output_folder_is_bad_input(
+    grid_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert (
+        main(["snap", *map(str, grid_files), "--start", "00", "--out", str(blocker / "sub")]) == 2
+    )
+    assert "cannot create the output directory" in capsys.readouterr().err
+
+
+def test_a_log_without_motion_is_refused(
+    grid_files: tuple[Path, Path], capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    map_path, odo_path = grid_files
+    odo_path.write_text("t,dm,dr\n0,0,0\n1,0,0.1\n2,0,0\n")
+    assert (
+        main(["snap", str(map_path), str(odo_path), "--start", "00", "--out", str(tmp_path / "o")])
+        == 2
+    )
+    assert "no forward motion" in capsys.readouterr().err
+
+
+def test_straight_tolerance_is_checked_by_the_parser(
+    grid_files: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert run(["snap", *map(str, grid_files), "--start", "00", "--straight-tolerance", "95"]) == 2
+    assert "argument --straight-tolerance: expected degrees in [0, 90)" in capsys.readouterr().err

@@ -6,6 +6,7 @@ import pytest
 from conftest import TOY_WALKS, toy_map
 from hallsnap import (
     HallwayMap,
+    Odometry,
     OdometryNoise,
     Segment,
     SnapError,
@@ -176,3 +177,36 @@ def test_a_start_pose_across_every_hallway_is_refused() -> None:
 def test_bad_snap_requests_are_refused(call, message: str) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(SnapError, match=message):
         call(toy_map("L"))
+
+
+def test_backing_up_a_hallway_is_a_reversal(rng: np.random.Generator) -> None:
+    hmap = toy_map("L")
+    # 20 m east to B, 6 m back towards A without turning, then forward again to B and north
+    t = np.arange(0, 60, 0.1)
+    dm = np.select([t < 20, t < 26, t < 32], [0.1, -0.1, 0.1], 0.0)
+    dr = np.where((t >= 32) & (t < 33), np.pi / 2 / 10, 0.0)
+    dm[(t >= 33) & (t < 48)] = 0.1
+    odo = Odometry(t, dm, dr)
+    run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0))
+    assert ids(hmap, run.result.intersections)[:2] == ["A", "B"]
+    assert run.segments[1].length_m < 0
+    x = run.path.x
+    assert x[int(np.argmin(np.abs(t - 26)))] < 20  # it really backed up
+    assert run.path.y[-1] == pytest.approx(15.0)
+
+
+def test_a_start_pose_at_an_intersection_takes_the_aligned_hallway() -> None:
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 10, 0), ("C", 20, 0), ("E", 17, 7)],
+        [("A", "B"), ("B", "C"), ("B", "E")],
+    )
+    for x, y in [(10.0, 0.0), (10.3, 0.2), (10.2, 0.1)]:
+        starts = start_at_pose(hmap, x, y, 0.0)
+        result = snap(hmap, [seg(0, 9.7, 0)], starts)
+        assert ids(hmap, result.intersections)[-1] == "C"
+
+
+def test_an_isolated_start_intersection_is_refused() -> None:
+    hmap = HallwayMap.from_records([("A", 0, 0), ("B", 5, 0), ("Z", 50, 50)], [("A", "B")])
+    with pytest.raises(SnapError, match="intersection 'Z' has no hallways"):
+        start_at_node(hmap, "Z", 0.0)

@@ -6,5 +6,7 @@ import sys
 
 from hallsnap.cli import main
 
+__all__: list[str] = []
+
 if __name__ == "__main__":
     sys.exit(main())

@@ -8,8 +8,8 @@ Examples
 --------
 >>> import pathlib, tempfile
 >>> target = pathlib.Path(tempfile.mkdtemp()) / "out.txt"
->>> wait = start(target.write_text, "done")
->>> wait()
+>>> job = start(target.write_text, "done")
+>>> job.wait()
 >>> target.read_text()
 'done'
 """
@@ -24,36 +24,57 @@ from typing import Any
 
 from hallsnap.errors import HallsnapError
 
-__all__ = ["start"]
+__all__ = ["Job", "start"]
 
 
-def start(job: Callable[..., Any], *args: Any) -> Callable[[], None]:
-    """Start ``job(*args)``; return a function that waits for it and re-raises its failure.
+class Job:
+    """A job started by :func:`start`: wait for it, or cancel it."""
 
-    On Linux the job runs in a forked child; elsewhere (no safe fork) it runs before
-    ``start`` returns.  A failure in the child comes back as a :class:`HallsnapError`
-    with the child's message.
+    def __init__(self, child: Any = None, receive: Any = None) -> None:
+        self._child = child
+        self._receive = receive
+
+    def wait(self) -> None:
+        """Wait for the job; raise :class:`HallsnapError` with its message if it failed."""
+        if self._child is None:
+            return
+        message = self._receive.recv() if self._receive.poll(None) else "the worker died"
+        self._finish()
+        if message is not None:
+            raise HallsnapError(str(message))
+
+    def cancel(self) -> None:
+        """Stop the job (if it still runs) and wait until it has."""
+        if self._child is None:
+            return
+        self._child.terminate()
+        self._finish()
+
+    def _finish(self) -> None:
+        self._child.join()
+        self._receive.close()
+        self._child = None
+
+
+def start(job: Callable[..., Any], *args: Any) -> Job:
+    """Start ``job(*args)`` in a forked child (Linux); elsewhere run it now.
+
+    A failure in the child comes back from :meth:`Job.wait` as a :class:`HallsnapError`
+    carrying the child's message.
     """
     if not sys.platform.startswith("linux"):
         job(*args)
-        return lambda: None
+        return Job()
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
     child = context.Process(target=_child, args=(send, job, args), daemon=True)
     with warnings.catch_warnings():
-        # the child only draws and writes one file; it takes no locks the parent holds
+        # The child only draws and writes one file.  The parent's other threads are
+        # numpy's idle BLAS workers, which hold no lock the child needs.
         warnings.filterwarnings("ignore", "This process .* is multi-threaded", DeprecationWarning)
         child.start()
     send.close()
-
-    def wait() -> None:
-        message = receive.recv() if receive.poll(None) else "the worker died"
-        child.join()
-        receive.close()
-        if message is not None or child.exitcode != 0:
-            raise HallsnapError(str(message or f"the worker exited with {child.exitcode}"))
-
-    return wait
+    return Job(child, receive)
 
 
 def _child(send: Any, job: Callable[..., Any], args: tuple[Any, ...]) -> None:

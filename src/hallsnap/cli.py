@@ -27,11 +27,19 @@ from hallsnap.io.readings import Readings, column_values, located_count, read_re
 from hallsnap.io.results import read_path
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
-from hallsnap.outputs import LocatedReadings, write_located, write_snap
+from hallsnap.outputs import (
+    LOCATE_FILES,
+    SNAP_FILES,
+    LocatedReadings,
+    write_located,
+    write_snap,
+)
 from hallsnap.pipeline import PathMatch, snap_odometry
 from hallsnap.snap import Method, MetricName, Start, start_at_node, start_at_pose
 
 __all__ = ["main"]
+
+DEMO_MISMATCH = 3
 
 
 def _number(text: str, what: str = "a number") -> float:
@@ -57,6 +65,13 @@ def _pose(text: str) -> tuple[float, float, float]:
     if len(values) != 3 or not np.isfinite(values).all():
         raise argparse.ArgumentTypeError(f"expected X,Y,DEG (three numbers), got {text!r}")
     return values[0], values[1], values[2]
+
+
+def _tolerance(text: str) -> float:
+    value = _degrees(text)
+    if not 0 <= value < 90:
+        raise argparse.ArgumentTypeError(f"expected degrees in [0, 90), got {text!r}")
+    return value
 
 
 def _positive(text: str) -> float:
@@ -159,7 +174,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--straight-tolerance",
-        type=_degrees,
+        type=_tolerance,
         default=10.0,
         metavar="DEG",
         help="largest bend passed straight through (default 10)",
@@ -192,7 +207,11 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code (0 ok, 1 demo mismatch, 2 bad input)."""
+    """Run the command line; return the exit code.
+
+    0: done; 1: an internal error (a bug: please report it); 2: bad input or usage;
+    3: the demo did not find its known walk.
+    """
     args = _parser().parse_args(argv)
     logging.basicConfig(
         level=logging.DEBUG if args.debug else logging.WARNING,
@@ -231,6 +250,8 @@ def _run(
     hmap: HallwayMap, odometry_path: Path, starts: Sequence[Start], args: argparse.Namespace
 ) -> PathMatch:
     odometry = read_odometry_csv(odometry_path)
+    if not np.any(odometry.dm):
+        raise HallsnapError(f"{odometry_path}: no forward motion in the log; nothing to snap")
     return snap_odometry(
         hmap,
         odometry,
@@ -262,7 +283,7 @@ def _snap_and_write(
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match = _run(hmap, args.odometry, starts, args)
-    with OutputSet(args.out) as files:
+    with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
         write_snap(files, hmap, match, args.map, plot=not args.no_plot)
         found = None
         if readings is not None:
@@ -276,7 +297,7 @@ def _locate(args: argparse.Namespace) -> int:
     path = read_path(args.path)
     hmap = read_map(args.map if args.map is not None else _map_of(args.path))
     readings = _read_readings(args)
-    with OutputSet(args.out) as files:
+    with OutputSet(args.out, owns=LOCATE_FILES) as files:
         found = write_located(files, hmap, path, readings, value=args.value, units=args.units)
     print(_describe_located(hmap, found, args.units))
     print(_wrote(files))
@@ -315,7 +336,8 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     return "\n".join(
         [
             f"snapped {len(match.odometry)} samples ({match.odometry.duration_s:.0f} s) in "
-            f"{len(r.segments)} segments onto {hmap.name or 'the map'} ({r.method}, {r.metric})",
+            f"{len(r.segments)} segment{'s' if len(r.segments) != 1 else ''} onto "
+            f"{hmap.name or 'the map'} ({r.method}, {r.metric})",
             f"path: {route}",
             f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
             f"rotation {rotation:.1f} deg",
@@ -383,4 +405,4 @@ def _demo(args: argparse.Namespace) -> int:
         print(f"the path found is the known walk ({len(ids)} intersections)")
         return 0
     print("the path found differs from the known walk", file=sys.stderr)
-    return 1
+    return DEMO_MISMATCH

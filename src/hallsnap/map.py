@@ -37,6 +37,7 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 MIN_HALLWAY_M = 1e-3
+NEAR_M = 0.5  # hallways this much farther than the nearest may still hold a start pose
 
 
 A = TypeVar("A", bound=NDArray[Any])
@@ -268,8 +269,10 @@ class HallwayMap:
     def locate_pose(self, x_m: float, y_m: float, heading_rad: float) -> PoseOnHallway:
         """Project a pose onto the hallway it most plausibly lies on.
 
-        Hallways more than 45 degrees off the heading are not considered; among the rest
-        the nearest wins.  The hallway's ends are ordered along the heading.
+        Hallways more than 45 degrees off the heading are not considered.  Among the
+        rest, those within 0.5 m of the nearest are close enough to be the one (near an
+        intersection, several are), and the best aligned of them wins.  The hallway's
+        ends are ordered along the heading.
 
         Raises
         ------
@@ -296,12 +299,15 @@ class HallwayMap:
             raise MapError(
                 f"no hallway runs within 45 degrees of heading {np.degrees(heading_rad):.1f}"
             )
-        k = int(np.argmin(np.where(aligned, dist, np.inf)))
+        dist = np.where(aligned, dist, np.inf)
+        misalignment = np.minimum(off, np.pi - off)
+        near = dist <= dist.min() + NEAR_M
+        k = int(np.argmin(np.where(near, misalignment, np.inf)))
         forward = off[k] <= np.pi / 4
         i, j = (int(self.hallways[k, 0]), int(self.hallways[k, 1]))
         behind, ahead = (i, j) if forward else (j, i)
         offset = float(u[k] * length[k]) if forward else float((1 - u[k]) * length[k])
-        return PoseOnHallway(behind, ahead, offset, float(dist[k]), proj[k].copy())
+        return PoseOnHallway(behind, ahead, offset, float(dist[k]), _readonly(proj[k].copy()))
 
 
 def _check_points(ids: Sequence[str], xy: FloatArray) -> None:
@@ -357,47 +363,72 @@ def _enumerate_moves(hmap: HallwayMap, tol_rad: float) -> Moves:
         adjacency[i].append(j)
         adjacency[j].append(i)
     xy = hmap.xy_m
+    straight_on = _straight_continuations(adjacency, xy, tol_rad)
     chains: list[tuple[int, ...]] = []
+    lengths: list[float] = []
     for s in range(n):
         for first in adjacency[s]:
-            _extend(chains, [s, first], adjacency, xy, tol_rad)
-    chains.sort(key=lambda c: c[0])
-    return _moves_from_chains(chains, xy, n)
+            _runs_from(s, first, straight_on, xy, chains, lengths)
+    order = sorted(range(len(chains)), key=lambda k: chains[k][0])
+    return _moves_from_chains([chains[k] for k in order], [lengths[k] for k in order], xy, n)
+
+
+def _straight_continuations(
+    adjacency: list[list[int]], xy: FloatArray, tol_rad: float
+) -> dict[tuple[int, int], list[int]]:
+    """For every directed hallway ``(i, j)``, the hallways leaving ``j`` straight on."""
+    out: dict[tuple[int, int], list[int]] = {}
+    for j, around in enumerate(adjacency):
+        for i in around:
+            arriving = _direction(xy, i, j)
+            out[i, j] = [
+                k
+                for k in around
+                if k != i and abs(float(wrap_angle(_direction(xy, j, k) - arriving))) <= tol_rad
+            ]
+    return out
+
+
+def _runs_from(
+    start: int,
+    first: int,
+    straight_on: dict[tuple[int, int], list[int]],
+    xy: FloatArray,
+    chains: list[tuple[int, ...]],
+    lengths: list[float],
+) -> None:
+    """Append every straight run that begins with hallway ``start``-``first`` (depth first)."""
+    stack: list[tuple[tuple[int, ...], float]] = [((start, first), _distance(xy, start, first))]
+    while stack:
+        chain, length = stack.pop()
+        chains.append(chain)
+        lengths.append(length)
+        last = chain[-1]
+        stack.extend(
+            ((*chain, nxt), length + _distance(xy, last, nxt))
+            for nxt in reversed(straight_on[chain[-2], last])
+            if nxt not in chain
+        )
 
 
 def _direction(xy: FloatArray, i: int, j: int) -> float:
     return float(np.arctan2(xy[j, 1] - xy[i, 1], xy[j, 0] - xy[i, 0]))
 
 
-def _extend(
-    out: list[tuple[int, ...]],
-    chain: list[int],
-    adjacency: list[list[int]],
-    xy: FloatArray,
-    tol_rad: float,
-) -> None:
-    """Append ``chain`` and every straight continuation of it to ``out``."""
-    out.append(tuple(chain))
-    last, prev = chain[-1], chain[-2]
-    arriving = _direction(xy, prev, last)
-    for nxt in adjacency[last]:
-        if nxt in chain:
-            continue
-        bend = abs(float(wrap_angle(_direction(xy, last, nxt) - arriving)))
-        if bend <= tol_rad:
-            _extend(out, [*chain, nxt], adjacency, xy, tol_rad)
+def _distance(xy: FloatArray, i: int, j: int) -> float:
+    return float(np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]))
 
 
-def _moves_from_chains(chains: list[tuple[int, ...]], xy: FloatArray, n: int) -> Moves:
+def _moves_from_chains(
+    chains: list[tuple[int, ...]], lengths: list[float], xy: FloatArray, n: int
+) -> Moves:
     start = np.array([c[0] for c in chains], dtype=np.int64)
     end = np.array([c[-1] for c in chains], dtype=np.int64)
     second = np.array([c[1] for c in chains], dtype=np.int64)
     before_end = np.array([c[-2] for c in chains], dtype=np.int64)
     d_out = xy[second] - xy[start]
     d_in = xy[end] - xy[before_end]
-    length = np.array(
-        [np.sum(np.hypot(*np.diff(xy[list(c)], axis=0).T)) for c in chains], dtype=np.float64
-    )
+    length = np.array(lengths, dtype=np.float64)
     offsets = np.searchsorted(start, np.arange(n + 1)).astype(np.int64)
     return Moves(
         start=_readonly(start),

@@ -13,7 +13,6 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,7 +33,10 @@ from hallsnap.map import HallwayMap
 from hallsnap.path import SnappedPath
 from hallsnap.pipeline import PathMatch
 
-__all__ = ["LocatedReadings", "write_located", "write_snap"]
+__all__ = ["LOCATE_FILES", "SNAP_FILES", "LocatedReadings", "write_located", "write_snap"]
+
+SNAP_FILES = ("summary.json", "path.csv", "path.geojson", "report.png")
+LOCATE_FILES = ("readings.csv", "readings.geojson", "values.png")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -51,14 +53,19 @@ def write_snap(
     files: OutputSet, hmap: HallwayMap, match: PathMatch, map_file: Path, *, plot: bool
 ) -> None:
     """Stage the files of a snap; ``summary.json`` records which map was used."""
-    wait = _start_report(files, hmap, match) if plot else None
-    summary = {**summary_dict(hmap, match.result), "map_file": str(map_file.resolve())}
-    files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    write_path_csv(files.path("path.csv"), match.path)
-    geo = path_geojson(hmap, match.result, match.path)
-    files.path("path.geojson").write_text(json.dumps(geo) + "\n")
-    if wait is not None:
-        wait()
+    report = _start_report(files, hmap, match) if plot else None
+    try:
+        summary = {**summary_dict(hmap, match.result), "map_file": str(map_file.resolve())}
+        files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+        write_path_csv(files.path("path.csv"), match.path)
+        geo = path_geojson(hmap, match.result, match.path)
+        files.path("path.geojson").write_text(json.dumps(geo) + "\n")
+    except BaseException:
+        if report is not None:
+            report.cancel()  # so that it writes nothing after the temporaries are gone
+        raise
+    if report is not None:
+        report.wait()
 
 
 def write_located(
@@ -83,9 +90,7 @@ def write_located(
     return LocatedReadings(readings, located, value, values)
 
 
-def _start_report(
-    files: OutputSet, hmap: HallwayMap, match: PathMatch
-) -> Callable[[], None] | None:
+def _start_report(files: OutputSet, hmap: HallwayMap, match: PathMatch) -> background.Job | None:
     """Start drawing report.png while the rest is written; without matplotlib, warn."""
     if not _have_matplotlib("report.png"):
         return None

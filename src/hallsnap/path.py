@@ -47,6 +47,12 @@ class SnappedPath:
     vertices_xy_m: FloatArray
     vertices_t: FloatArray
 
+    def __post_init__(self) -> None:
+        for name in ("t", "x", "y", "theta", "vertices_xy_m", "vertices_t"):
+            view = np.asarray(getattr(self, name), dtype=np.float64).view()
+            view.setflags(write=False)  # read-only here; the caller's array is untouched
+            object.__setattr__(self, name, view)
+
     def __len__(self) -> int:
         return int(self.t.size)
 

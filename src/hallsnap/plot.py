@@ -84,12 +84,19 @@ def plot_map(hmap: HallwayMap, ax: Axes | None = None, *, labels: bool = True) -
 
 
 def plot_trajectory(
-    x: NDArray[np.float64], y: NDArray[np.float64], ax: Axes | None = None, **style: Any
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    ax: Axes | None = None,
+    *,
+    color: str = RAW_COLOUR,
+    linewidth: float = 1.0,
+    label: str | None = None,
+    zorder: float = 3,
 ) -> Axes:
     """Draw a trajectory, thinned to at most 20,000 points (the shape is kept)."""
     ax = ax or _new_axes()
     step = max(1, int(np.ceil(x.size / MAX_POINTS)))
-    ax.plot(x[::step], y[::step], **style)
+    ax.plot(x[::step], y[::step], color=color, linewidth=linewidth, label=label, zorder=zorder)
     return ax
 
 

@@ -36,7 +36,15 @@ from numpy.typing import NDArray
 
 from hallsnap.errors import OdometryError
 from hallsnap.odometry import Odometry
-from hallsnap.turns import Track, Turn, consolidate, detect_turns, windowed
+from hallsnap.turns import (
+    Track,
+    Turn,
+    consolidate,
+    detect_turns,
+    reversals,
+    settled_rotations,
+    windowed,
+)
 
 __all__ = ["Segment", "segment_turns"]
 
@@ -53,7 +61,8 @@ class Segment:
     index : int
         Position in the trajectory, from 0.
     length_m : float
-        ``dM``: forward motion over the segment's samples.
+        ``dM``: forward motion over the segment's samples; negative when the device
+        backs up (a reversal ends the segment before it).
     turn_rad : float
         ``dR``: the rotation of the turn that starts the segment (0 for a first segment
         that starts straight).
@@ -125,7 +134,28 @@ def segment_turns(
     turns, rotations = consolidate(
         track, turns, min_turn_rad=min_turn_rad, min_length_m=min_length_m, settle_m=settle_m
     )
+    turns, rotations = _with_reversals(track, turns, rotations, min_length_m, settle_m)
     return _build_segments(odometry, turns, rotations, track.distance, min_length_m)
+
+
+def _with_reversals(
+    track: Track, turns: list[Turn], rotations: FloatArray, min_length_m: float, settle_m: float
+) -> tuple[list[Turn], FloatArray]:
+    """Add a boundary where the device backs up, unless a turn is already there."""
+    backs = reversals(track, min_length_m)
+    peaks = np.array([t.peak for t in turns], dtype=np.int64)
+    far = [
+        r
+        for r in backs
+        if peaks.size == 0
+        or np.abs(track.distance[peaks] - track.distance[r.peak]).min() >= min_length_m
+    ]
+    if not far:
+        return turns, rotations
+    extra = settled_rotations(track, far, settle_m, bounded=False)
+    order = np.argsort([t.peak for t in turns + far], kind="stable")
+    merged = [(turns + far)[i] for i in order]
+    return merged, np.concatenate([rotations, extra])[order]
 
 
 def _check_knobs(window_s: float, min_turn_rad: float, min_length_m: float) -> None:

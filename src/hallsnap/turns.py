@@ -18,13 +18,13 @@ from numpy.typing import NDArray
 from hallsnap.geometry import wrap_angle
 from hallsnap.odometry import Odometry
 
-__all__ = ["Track", "Turn", "consolidate", "detect_turns"]
+__all__ = ["Track", "Turn", "consolidate", "detect_turns", "reversals"]
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class Turn:
     """A turn: where it peaks and the samples its detection window spans."""
 
@@ -43,6 +43,7 @@ class Track:
 
     t: FloatArray
     heading: FloatArray  # cumulative rotation
+    travelled: FloatArray  # cumulative forward motion (back is negative)
     distance: FloatArray  # cumulative travel, either way
     weight_sum: FloatArray  # travel-weighted sums for mean headings (one longer)
     weighted_heading_sum: FloatArray
@@ -51,12 +52,13 @@ class Track:
     def of(cls, odometry: Odometry) -> Track:
         """The running sums of ``odometry``."""
         heading = np.concatenate([[0.0], np.cumsum(odometry.dr)])
+        travelled = np.concatenate([[0.0], np.cumsum(odometry.dm)])
         distance = np.concatenate([[0.0], np.cumsum(np.abs(odometry.dm))])
         # sample i weighs its travel, with its heading after its update (heading[i + 1])
         weight = np.concatenate([[0.0], np.abs(odometry.dm)])
         weight_sum = np.concatenate([[0.0], np.cumsum(weight)])
         weighted = np.concatenate([[0.0], np.cumsum(weight * heading)])
-        return cls(odometry.t, heading, distance, weight_sum, weighted)
+        return cls(odometry.t, heading, travelled, distance, weight_sum, weighted)
 
 
 def count_at_or_before(t: FloatArray, offset_s: float) -> IntArray:
@@ -174,11 +176,10 @@ def _merge_close(turns: list[Turn], distance: FloatArray, min_length_m: float) -
     for turn in turns:
         prev = out[-1] if out else None
         if prev is None or distance[turn.peak] - distance[prev.peak] >= min_length_m:
-            out.append(Turn(turn.peak, turn.lo, turn.hi, turn.strength))
+            out.append(turn)
             continue
-        if turn.strength > prev.strength:
-            prev.peak, prev.strength = turn.peak, turn.strength
-        prev.hi = max(prev.hi, turn.hi)
+        strongest = turn if turn.strength > prev.strength else prev
+        out[-1] = Turn(strongest.peak, prev.lo, max(prev.hi, turn.hi), strongest.strength)
     return out
 
 
@@ -249,3 +250,46 @@ def consolidate(
 def _large(turns: list[Turn], rotations: FloatArray, min_turn_rad: float) -> list[Turn]:
     keep = np.abs(wrap_angle(rotations)) >= min_turn_rad
     return [t for t, k in zip(turns, keep.tolist(), strict=True) if k]
+
+
+def reversals(track: Track, min_length_m: float) -> list[Turn]:
+    """Where the device backs up a hallway: turning points of its forward travel.
+
+    A turning point counts when at least ``min_length_m`` (1 m at least) is travelled on
+    either side of it, so jitter while standing still is none.  Each is returned as a
+    zero-width turn at the sample where the travel peaks (or bottoms out).
+    """
+    s = track.travelled
+    h = max(min_length_m, 1.0)
+    if (np.maximum.accumulate(s) - s).max() < h and (s - np.minimum.accumulate(s)).max() < h:
+        return []  # never backs up by h: the common case, decided in two passes
+    level = np.floor(s / (h / 2)).astype(np.int64)
+    moves = np.concatenate([[0], np.flatnonzero(np.diff(level)) + 1])
+    points = _zigzag(level[moves].tolist(), moves.tolist())
+    # each extremum exactly: the highest (lowest) travel between its neighbours
+    bounds = [0, *points, s.size - 1]
+    out = []
+    for k in range(1, len(bounds) - 1):
+        a, b = bounds[k - 1], bounds[k + 1]
+        up = s[bounds[k]] >= s[a]
+        i = a + int(np.argmax(s[a : b + 1]) if up else np.argmin(s[a : b + 1]))
+        peak = max(0, i - 1)  # travel after i samples peaks: sample i - 1 is the last forward
+        out.append(Turn(peak, peak, peak, float(np.pi)))
+    return out
+
+
+def _zigzag(levels: list[int], where: list[int]) -> list[int]:
+    """Indices of the extremes of a walk over levels, keeping swings of two levels or more."""
+    points: list[int] = []
+    best_level, best_at, direction = levels[0], where[0], 0
+    for level, at in zip(levels, where, strict=True):
+        if (direction >= 0 and level > best_level) or (direction <= 0 and level < best_level):
+            best_level, best_at = level, at
+            if direction == 0 and abs(level - levels[0]) >= 2:
+                direction = 1 if level > levels[0] else -1
+        elif abs(level - best_level) >= 2:
+            if direction != 0:
+                points.append(best_at)
+            direction = 1 if level > best_level else -1
+            best_level, best_at = level, at
+    return points

@@ -150,3 +150,63 @@ def test_binary_and_missing_maps(tmp_path: Path) -> None:
         read_map(tmp_path / "none.json")
     with pytest.raises(InputFileError, match="got a directory"):
         read_map(tmp_path)
+
+
+def feature(kind: str, coords: object, **props: object) -> dict[str, object]:
+    return {
+        "type": "Feature",
+        "properties": props,
+        "geometry": {"type": kind, "coordinates": coords},
+    }
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            feature("LineString", [[0, 0], [5, 0.8], [10, 0]]),
+            r"features\[2\]: a hallway must be straight; vertex 1 is 0.80 m off",
+        ),
+        (
+            feature("MultiLineString", [[[0, 0], [10, 0]]]),
+            r"features\[2\].geometry: expected a Point .*, got 'MultiLineString'",
+        ),
+        (
+            {"type": "Feature", "properties": [1], "geometry": None},
+            r"features\[2\].properties: expected an object, got list",
+        ),
+        (
+            feature("LineString", [[0, 0], [10, 0]], **{"from": "A", "to": "Q"}),
+            r"features\[2\].properties.to: unknown intersection id 'Q'",
+        ),
+    ],
+)
+def test_bad_geojson_hallways_name_the_feature(
+    tmp_path: Path, extra: dict[str, object], message: str
+) -> None:
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            feature("Point", [0.0, 0.0], id="A"),
+            feature("Point", [10.0, 0.0], id="B"),
+            extra,
+        ],
+    }
+    p = tmp_path / "m.geojson"
+    p.write_text(json.dumps(doc))
+    with pytest.raises(MapError, match=message):
+        read_map(p)
+
+
+def test_a_collinear_polyline_is_one_straight_hallway(tmp_path: Path) -> None:
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            feature("Point", [0.0, 0.0], id="A"),
+            feature("Point", [10.0, 0.0], id="B"),
+            feature("LineString", [[0, 0], [4, 0.002], [10, 0]]),
+        ],
+    }
+    p = tmp_path / "m.geojson"
+    p.write_text(json.dumps(doc))
+    assert read_map(p).hallways.tolist() == [[0, 1]]

@@ -62,14 +62,15 @@ def test_a_byte_order_mark_and_crlf_are_fine(tmp_path: Path) -> None:
         ("t,dm,dr\n0,0,0\n1,0,inf\n2,0,0\n", "line 3: dr is inf"),
         ("t,dm,dr\n0,0,0\n\n# comment\n2,0,0\n1,0,0\n", "line 6: time goes backwards"),
         ("t,dm,dr\n0,0,0\n1,0\n", "line 3: expected 3 fields, got 2"),
-        ("t,dm,dr\n0,0,0\n", "expected at least 2 odometry samples"),
+        ("t,dm,dr\n0,0,0\n", "expected at least 2 samples after line 1, got 1"),
+        ("t,dm,dr\n0,0,0\n50000000,1,0\n1e8,1,0\n", "expected seconds.*nanoseconds"),
     ],
 )
 def test_bad_odometry_files_name_the_line(tmp_path: Path, content: str, message: str) -> None:
     p = write(tmp_path, content)
     with pytest.raises(OdometryError, match=message) as info:
         read_odometry_csv(p)
-    assert str(p) in str(info.value) or "samples" in str(info.value)
+    assert str(info.value).startswith(str(p))
     assert "\n" not in str(info.value)
 
 

@@ -34,3 +34,9 @@ def test_the_text_is_printf_fixed_point_without_negative_zero() -> None:
 def test_huge_values_fall_back_to_printf() -> None:
     v = np.array([1e300, -2.5])
     assert format_csv(["a"], [(v, 1)]).decode().split()[1:] == [f"{1e300:.1f}", "-2.5"]
+
+
+def test_epoch_times_keep_their_microseconds() -> None:
+    v = np.array([1_702_345_678.000001, 1_702_345_678.999999, 1_702_345_679.5])
+    lines = format_csv(["t"], [(v, 6)]).decode().split()[1:]
+    assert lines == [f"{x:.6f}" for x in v]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
@@ -34,6 +34,15 @@ def check_readable(path: str | os.PathLike[str], what: str) -> Path:
 class OutputSet:
     """Stage output files and publish them together.
 
+    Parameters
+    ----------
+    folder : path
+        Where the files go; created if missing (and removed again if a failed run
+        created it).
+    owns : iterable of str, optional
+        Names this run is responsible for: those it does not write this time are removed
+        on success, so that no stale file from an earlier run sits beside new ones.
+
     Examples
     --------
     >>> import tempfile, pathlib
@@ -45,8 +54,9 @@ class OutputSet:
     ['a.txt']
     """
 
-    def __init__(self, folder: str | os.PathLike[str]) -> None:
+    def __init__(self, folder: str | os.PathLike[str], *, owns: Iterable[str] = ()) -> None:
         self.folder = Path(folder)
+        self._owns = set(owns)
         self._staged: dict[Path, Path] = {}
         self._created = False
 
@@ -54,12 +64,22 @@ class OutputSet:
         if self.folder.exists() and not self.folder.is_dir():
             raise InputFileError(f"{self.folder}: expected an output directory, got a file")
         self._created = not self.folder.exists()
-        self.folder.mkdir(parents=True, exist_ok=True)
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise InputFileError(
+                f"{self.folder}: cannot create the output directory: {err.strerror or err}"
+            ) from err
         return self
 
     def path(self, name: str) -> Path:
         """A temporary path to write ``name`` to; it is renamed on success."""
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.folder)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.folder)
+        except OSError as err:
+            raise InputFileError(
+                f"{self.folder}: cannot write {name}: {err.strerror or err}"
+            ) from err
         os.close(fd)
         self._staged[self.folder / name] = Path(tmp)
         return Path(tmp)
@@ -75,15 +95,20 @@ class OutputSet:
         tb: TracebackType | None,
     ) -> None:
         if exc_type is None:
-            mode = _file_mode()
-            for final, tmp in self._staged.items():
-                tmp.chmod(mode)  # mkstemp makes 0600; published files follow the umask
-                tmp.replace(final)
-        else:
-            for tmp in self._staged.values():
-                tmp.unlink(missing_ok=True)
-            if self._created and not any(self.folder.iterdir()):
-                self.folder.rmdir()
+            self._publish()
+            return
+        for tmp in self._staged.values():
+            tmp.unlink(missing_ok=True)
+        if self._created and not any(self.folder.iterdir()):
+            self.folder.rmdir()
+
+    def _publish(self) -> None:
+        mode = _file_mode()
+        for final, tmp in self._staged.items():
+            tmp.chmod(mode)  # mkstemp makes 0600; published files follow the umask
+            tmp.replace(final)
+        for name in self._owns - {p.name for p in self._staged}:
+            (self.folder / name).unlink(missing_ok=True)
 
     @property
     def written(self) -> list[Path]:

@@ -130,17 +130,33 @@ def _from_geojson(doc: dict[str, Any], *, default_name: str) -> HallwayMap:
     rows: list[tuple[str, float, float]] = []
     lines: list[tuple[int, dict[str, Any]]] = []
     for k, f in enumerate(features):
-        geom = f.get("geometry") if isinstance(f, dict) else None
-        kind = geom.get("type") if isinstance(geom, dict) else None
+        kind = _geometry_type(f, k)
         if kind == "Point":
             rows.append(_geo_point(f, k))
-        elif kind == "LineString":
+        else:
             lines.append((k, f))
     if not rows:
         raise MapError("features: expected Point features for intersections, found none")
     pairs = [_geo_line(f, k, rows) for k, f in lines]
     name = (doc.get("properties") or {}).get("name", doc.get("name", default_name))
     return HallwayMap.from_records(rows, pairs, name=str(name))
+
+
+def _geometry_type(f: Any, k: int) -> str:
+    where = f"features[{k}]"
+    if not isinstance(f, dict):
+        raise MapError(f"{where}: expected a Feature object, got {type(f).__name__}")
+    props = f.get("properties")
+    if props is not None and not isinstance(props, dict):
+        raise MapError(f"{where}.properties: expected an object, got {type(props).__name__}")
+    geom = f.get("geometry")
+    kind = geom.get("type") if isinstance(geom, dict) else None
+    if kind not in ("Point", "LineString"):
+        raise MapError(
+            f"{where}.geometry: expected a Point (intersection) or a LineString "
+            f"(hallway), got {kind!r}"
+        )
+    return str(kind)
 
 
 def _geo_point(f: dict[str, Any], k: int) -> tuple[str, float, float]:
@@ -162,15 +178,41 @@ def _geo_point(f: dict[str, Any], k: int) -> tuple[str, float, float]:
 def _geo_line(f: dict[str, Any], k: int, rows: list[tuple[str, float, float]]) -> tuple[str, str]:
     where = f"features[{k}]"
     props = f.get("properties") or {}
-    if "from" in props and "to" in props:
-        return _id(props["from"], f"{where}.properties.from"), _id(
-            props["to"], f"{where}.properties.to"
-        )
     coords = f["geometry"].get("coordinates")
     if not (isinstance(coords, list) and len(coords) >= 2):
         raise MapError(f"{where}.geometry.coordinates: expected at least two positions")
-    ends = (coords[0], coords[-1])
-    return _nearest_id(ends[0], rows, f"{where} start"), _nearest_id(ends[1], rows, f"{where} end")
+    _check_straight(coords, where)
+    if "from" in props and "to" in props:
+        known = {r[0] for r in rows}
+        ends = [_id(props[e], f"{where}.properties.{e}") for e in ("from", "to")]
+        for e, node in zip(("from", "to"), ends, strict=True):
+            if node not in known:
+                raise MapError(f"{where}.properties.{e}: unknown intersection id {node!r}")
+        return ends[0], ends[1]
+    return _nearest_id(coords[0], rows, f"{where} start"), _nearest_id(
+        coords[-1], rows, f"{where} end"
+    )
+
+
+def _check_straight(coords: list[Any], where: str) -> None:
+    """A hallway is straight: every interior vertex within 1 cm of the line between its ends."""
+    if len(coords) < 3:
+        return
+    try:
+        xy = np.array([c[:2] for c in coords], dtype=np.float64)
+    except (TypeError, ValueError, IndexError) as err:
+        raise MapError(f"{where}.geometry.coordinates: expected [x, y] positions") from err
+    a, b = xy[0], xy[-1]
+    d = b - a
+    length = float(np.hypot(*d))
+    inner = xy[1:-1] - a
+    off = np.abs(inner[:, 0] * d[1] - inner[:, 1] * d[0]) / max(length, 1e-12)
+    if off.max() > MATCH_TOLERANCE_M:
+        k = int(np.argmax(off)) + 1
+        raise MapError(
+            f"{where}: a hallway must be straight; vertex {k} is {off.max():.2f} m "
+            "off the line between its ends (split it at an intersection)"
+        )
 
 
 def _nearest_id(pos: Any, rows: list[tuple[str, float, float]], where: str) -> str:

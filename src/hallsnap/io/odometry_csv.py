@@ -60,9 +60,24 @@ def read_odometry_csv(path: str | os.PathLike[str]) -> Odometry:
     problem = first_invalid(*(cols[c] for c in layout[:1]), *((c, cols[c]) for c in layout[1:]))
     if problem is not None:
         raise OdometryError(f"{p} line {_line_of_row(p, problem[0])}: {problem[1]}")
+    _check_seconds(p, cols["t"])
     if layout == LAYOUTS[0]:
         return Odometry(cols["t"], cols["dm"], cols["dr"])
     return Odometry.from_poses(cols["t"], cols["x"], cols["y"], cols["theta"])
+
+
+MAX_STEP_S = 60.0
+
+
+def _check_seconds(p: Path, t: NDArray[np.float64]) -> None:
+    """Refuse times that are plainly not seconds (nanosecond ticks, say)."""
+    step = float(np.median(np.diff(t)))
+    if step > MAX_STEP_S:
+        hint = " (nanoseconds? divide by 1e9)" if step > 1e6 else ""
+        raise OdometryError(
+            f"{p}: column t: expected seconds, but the median step between samples is "
+            f"{step:.3g}{hint}"
+        )
 
 
 def _read_header(p: Path) -> str:
@@ -109,6 +124,8 @@ def _load(p: Path, usecols: list[int], ncols: int, layout: tuple[str, ...]) -> N
         ) from err
     if data.shape[0] == 0:
         raise OdometryError(f"{p}: header only; expected at least 2 samples after line 1")
+    if data.shape[0] < 2:
+        raise OdometryError(f"{p}: expected at least 2 samples after line 1, got 1")
     return np.asarray(data, dtype=np.float64)
 
 

@@ -55,6 +55,7 @@ def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
                 "dR": s.segment.turn_rad,
                 "hM": s.hm_m,
                 "hR": s.hr_rad,
+                "reversing": s.segment.length_m < 0,
                 "motion_error": s.motion_error,
                 "rotation_error_rad": s.rotation_error_rad,
                 "cost": s.cost,

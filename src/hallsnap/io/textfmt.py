@@ -23,7 +23,7 @@ __all__ = ["format_csv", "write_csv"]
 
 CHUNK_ROWS = 1 << 15
 
-_LIMIT = 2.0**50
+_LIMIT = 2.0**52  # whole parts below this are exact in a float
 
 
 def write_csv(
@@ -47,7 +47,7 @@ def write_csv(
 def format_csv(header: Sequence[str], columns: Sequence[tuple[NDArray[np.float64], int]]) -> bytes:
     """CSV bytes: a header line, then the columns with the given numbers of decimals.
 
-    Values must be finite.  Columns too large for exact fixed point in a float fall back to
+    Values must be finite.  Values of 2**52 or more fall back to
     ``%.{decimals}f`` formatting, which gives the same text more slowly.
     """
     return (",".join(header) + "\n").encode() + _rows(columns)
@@ -73,11 +73,16 @@ def _fixed(
 ) -> tuple[list[NDArray[np.uint8]], list[NDArray[np.bool_]]]:
     """Character positions of every value: sign, integer digits, point, decimals."""
     n = values.size
-    if n and np.abs(values).max() * 10.0**decimals >= _LIMIT:
+    if n and np.abs(values).max() >= _LIMIT:
         return _fallback(values, decimals)
-    q = np.rint(np.abs(values) * 10.0**decimals)
-    whole = np.floor(q / 10.0**decimals)
-    frac = q - whole * 10.0**decimals
+    # whole and fraction apart, so that epoch times with microseconds stay exact
+    magnitude = np.abs(values)
+    whole = np.floor(magnitude)
+    frac = np.rint((magnitude - whole) * 10.0**decimals)
+    carry = frac >= 10.0**decimals
+    whole[carry] += 1
+    frac[carry] = 0
+    q = whole + frac  # zero exactly when the printed value is zero
     width = len(str(int(whole.max()))) if n else 1
     int_chars, int_keep = _digits(whole, width)
     int_keep[-1] = np.ones(n, dtype=bool)  # the units digit, even of 0

@@ -33,6 +33,12 @@ class SnappedSegment:
         ``hR``: rotation from the previous heading onto the run.
     cost : float
         The metric's value for this snap.
+    dm_m, dr_rad : float
+        The segment as a move of the direction of travel (what the metric compared):
+        ``|dM|``, and ``dR`` plus a half turn where the device starts or stops backing up.
+    open_end : bool
+        The last segment of a log that may stop mid-hallway: falling short of the run
+        is no error.
     """
 
     segment: Segment
@@ -42,16 +48,28 @@ class SnappedSegment:
     hm_m: float
     hr_rad: float
     cost: float
+    dm_m: float
+    dr_rad: float
+    open_end: bool = False
+
+    def __post_init__(self) -> None:
+        xy = np.array(self.start_xy_m, dtype=np.float64)
+        xy.setflags(write=False)
+        object.__setattr__(self, "start_xy_m", xy)
 
     @property
     def motion_error(self) -> float:
-        """``(dM - hM) / hM``: the relative motion correction this snap needed."""
-        return (self.segment.length_m - self.hm_m) / self.hm_m
+        """``(dM - hM) / hM``: the relative motion correction this snap needed.
+
+        For an open end, only overshooting the run counts.
+        """
+        reach = min(self.hm_m, self.dm_m) if self.open_end else self.hm_m
+        return (self.dm_m - reach) / self.hm_m
 
     @property
     def rotation_error_rad(self) -> float:
         """``dR - hR``, wrapped: the rotation correction this snap needed."""
-        return float(wrap_angle(self.segment.turn_rad - self.hr_rad))
+        return float(wrap_angle(self.dr_rad - self.hr_rad))
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -42,6 +42,11 @@ class Start:
     first_hop: int | None = None
     offset_m: float = 0.0
 
+    def __post_init__(self) -> None:
+        xy = np.array(self.xy_m, dtype=np.float64)
+        xy.setflags(write=False)
+        object.__setattr__(self, "xy_m", xy)
+
 
 def start_at_node(
     hmap: HallwayMap, node_id: str | int, heading_rad: float | None = None
@@ -60,6 +65,8 @@ def start_at_node(
     except MapError as err:
         raise SnapError(f"start: {err}") from err
     xy = hmap.xy_m[node].copy()
+    if hmap.headings_from(node).size == 0:
+        raise SnapError(f"start: intersection {hmap.ids[node]!r} has no hallways")
     if heading_rad is not None:
         _check_finite("heading", heading_rad)
         return (Start(node, float(heading_rad), xy),)
