@@ -50,8 +50,10 @@ def sensor_readings(walk: SimulatedWalk, rng: np.random.Generator) -> str:
     d = np.hypot(px - COLD_SPOT[0], py - COLD_SPOT[1])
     temperature = 21.0 - 5.0 * np.exp(-(d**2) / (2 * 3.0**2)) + rng.normal(0, 0.15, times.size)
     humidity = 45.0 + 8.0 * np.exp(-(d**2) / (2 * 3.0**2)) + rng.normal(0, 0.5, times.size)
-    rows = [f"{a:.3f},{b:.2f},{c:.1f},th-07" for a, b, c in zip(times, temperature, humidity,
-                                                                strict=True)]
+    rows = [
+        f"{a:.3f},{b:.2f},{c:.1f},th-07"
+        for a, b, c in zip(times, temperature, humidity, strict=True)
+    ]
     return "t,temperature_c,humidity_pct,sensor\n" + "\n".join(rows) + "\n"
 
 

@@ -315,3 +315,99 @@ def test_straight_tolerance_is_checked_by_the_parser(
 ) -> None:
     assert run(["snap", *map(str, grid_files), "--start", "00", "--straight-tolerance", "95"]) == 2
     assert "argument --straight-tolerance: expected degrees in [0, 90)" in capsys.readouterr().err
+
+
+def test_locate_after_snap_finds_the_map_in_the_summary(
+    grid_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert (
+        main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out), "--no-plot"]) == 0
+    )
+    readings = tmp_path / "r.csv"
+    readings.write_text("t,lux\n1.0,300\n5.0,310\n1000,0\n")
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "locate",
+                str(out / "path.csv"),
+                str(readings),
+                "--value",
+                "lux",
+                "--units",
+                "lx",
+                "--out",
+                str(tmp_path / "loc"),
+            ]
+        )
+        == 0
+    )
+    printed = capsys.readouterr().out
+    assert "located 2 of 3 readings; 1 after path" in printed
+    assert "lux: 300 to 310 lx" in printed
+    names = sorted(p.name for p in (tmp_path / "loc").iterdir())
+    assert names == ["readings.csv", "readings.geojson", "values.png"]
+    rows = (tmp_path / "loc" / "readings.csv").read_text().splitlines()
+    assert rows[1].startswith("1.0,300,")
+    assert rows[1] == "1.0,300,1.0000,0.0000,00-01,1.0000,ok"
+
+
+def test_snap_with_readings_writes_them_too(grid_files: tuple[Path, Path], tmp_path: Path) -> None:
+    readings = tmp_path / "r.csv"
+    readings.write_text("t,lux\n1.0,300\n")
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                "snap",
+                *map(str, grid_files),
+                "--start",
+                "00",
+                "--readings",
+                str(readings),
+                "--no-plot",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    assert (out / "readings.csv").exists()
+    assert (out / "readings.geojson").exists()
+
+
+def test_bad_readings_stop_the_snap_before_anything_is_written(
+    grid_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    readings = tmp_path / "r.csv"
+    readings.write_text("t,lux\n1.0,300\nx,2\n")
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                "snap",
+                *map(str, grid_files),
+                "--start",
+                "00",
+                "--readings",
+                str(readings),
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
+    assert "line 3: column t: expected a finite time, got 'x'" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_locate_without_a_summary_needs_a_map(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path_csv = tmp_path / "path.csv"
+    path_csv.write_text("t,x,y,theta\n0,0,0,0\n1,1,0,0\n")
+    readings = tmp_path / "r.csv"
+    readings.write_text("t,v\n0.5,1\n")
+    assert main(["locate", str(path_csv), str(readings), "--out", str(tmp_path / "o")]) == 2
+    assert "give --map MAP" in capsys.readouterr().err

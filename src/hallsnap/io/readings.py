@@ -32,7 +32,6 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -231,45 +230,60 @@ def write_readings_csv(
         text.detach()
 
 
-def _typed(values: list[str]) -> list[Any]:
-    """A column's values as JSON-ready Python: all integers, all numbers, or strings."""
+def _json_column(values: list[str]) -> list[str]:
+    """A column's values as JSON text: all integers, all numbers, or else strings.
+
+    Empty values, and numbers that are not finite, are ``null``.
+    """
     present = [v.strip() for v in values if v.strip()]
     if present and all(_INT.match(v) for v in present):
-        return [int(v) if v.strip() else None for v in values]
+        return [str(int(v)) if v.strip() else "null" for v in values]
     try:
-        numbers = [float(v) if v.strip() else None for v in values]
+        numbers = np.array([float(v) if v.strip() else np.nan for v in values])
     except ValueError:
-        return [v if v.strip() else None for v in values]
-    return [n if n is None or np.isfinite(n) else None for n in numbers]
+        return _json_strings(values)
+    text = [repr(n) for n in numbers.tolist()]
+    return [t if f else "null" for t, f in zip(text, np.isfinite(numbers).tolist(), strict=True)]
+
+
+def _json_strings(values: list[str]) -> list[str]:
+    if _NEEDS_ESCAPE.search("".join(values)):
+        return [json.dumps(v) if v.strip() else "null" for v in values]
+    return [f'"{v}"' if v.strip() else "null" for v in values]
+
+
+_NEEDS_ESCAPE = re.compile(r'["\\\x00-\x1f\x7f-\uffff]')
+_FEATURE = (
+    '{{"type": "Feature", "properties": {{{}}}, '
+    '"geometry": {{"type": "Point", "coordinates": [{}, {}]}}}}'
+).format
 
 
 def readings_geojson_lines(
-    readings: Readings, located: Located, hmap: HallwayMap
+    readings: Readings, located: Located, hmap: HallwayMap, *, chunk: int = 50_000
 ) -> Iterator[str]:
-    """The GeoJSON text of the located readings, piece by piece (to stream to a file)."""
-    columns = [_typed([r[k] for r in readings.rows]) for k in range(len(readings.header))]
+    """The GeoJSON text of the located readings, ``chunk`` features at a time.
+
+    Every property is encoded once per column and the features are assembled as text,
+    which is many times faster than building a dict per reading.
+    """
+    rows = np.flatnonzero(located.ok)
+    keys = [json.dumps(k) for k in (*readings.header, *_located_header(readings)[2:4])]
     names = _hallway_names(hmap, located)
-    keys = [*readings.header, *_located_header(readings)[2:4]]
+    columns = [_json_column([r[k] for r in readings.rows]) for k in range(len(readings.header))]
+    columns += [_json_strings(names), [repr(v) for v in np.round(located.offset_m, 4).tolist()]]
+    x = [repr(v) for v in np.round(located.x, 4).tolist()]
+    y = [repr(v) for v in np.round(located.y, 4).tolist()]
     yield '{"type": "FeatureCollection", "properties": {"units": "m"}, "features": [\n'
-    first = True
-    for i in np.flatnonzero(located.ok).tolist():
-        props = dict(
-            zip(
-                keys,
-                [*(c[i] for c in columns), names[i], round(float(located.offset_m[i]), 4)],
-                strict=True,
-            )
-        )
-        feature = {
-            "type": "Feature",
-            "properties": props,
-            "geometry": {
-                "type": "Point",
-                "coordinates": [round(float(located.x[i]), 4), round(float(located.y[i]), 4)],
-            },
-        }
-        yield ("" if first else ",\n") + json.dumps(feature)
-        first = False
+    for a in range(0, rows.size, chunk):
+        take = rows[a : a + chunk].tolist()
+        pairs = [
+            [f"{key}: {column[i]}" for i in take]
+            for key, column in zip(keys, columns, strict=True)
+        ]
+        props = map(", ".join, zip(*pairs, strict=True))
+        text = map(_FEATURE, props, (x[i] for i in take), (y[i] for i in take))
+        yield ("" if a == 0 else ",\n") + ",\n".join(text)
     yield "\n]}\n"
 
 
