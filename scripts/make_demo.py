@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from hallsnap import HallwayMap, OdometryNoise, random_walk
-from hallsnap.simulate import SimulatedWalk, simulate_walk
 from hallsnap.io import write_map_json, write_odometry_csv
+from hallsnap.simulate import SimulatedWalk, simulate_walk
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "hallsnap" / "data"
 COLUMNS = [0.0, 10.0, 20.0, 32.0, 40.0, 52.0, 60.0, 72.0, 80.0]
