@@ -411,3 +411,50 @@ def test_locate_without_a_summary_needs_a_map(
     readings.write_text("t,v\n0.5,1\n")
     assert main(["locate", str(path_csv), str(readings), "--out", str(tmp_path / "o")]) == 2
     assert "give --map MAP" in capsys.readouterr().err
+
+
+def test_calibrate_reports_the_estimates_and_noise_draws_them(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from importlib import resources
+
+    data = resources.files("hallsnap") / "data"
+    out = tmp_path / "out"
+    with resources.as_file(data) as folder:
+        assert (
+            main(
+                [
+                    "snap",
+                    str(folder / "office.json"),
+                    str(folder / "demo_odometry.csv"),
+                    "--start",
+                    "R0C0",
+                    "--heading",
+                    "0",
+                    "--calibrate",
+                    "--no-plot",
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 0
+        )
+    printed = capsys.readouterr().out
+    assert "calibration (" in printed
+    assert "motion scale 1.03" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    cal = summary["calibration"]
+    assert cal["motion_scale"]["value"] == pytest.approx(1.03, abs=0.005)
+    assert cal["path_changed"] is False
+    assert cal["score_after"] < cal["score_before"]
+    assert set(summary["noise"]) == {"motion_error", "rotation_error_rad", "doubtful_segments"}
+    assert main(["noise", str(out)]) == 0
+    assert (out / "noise.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_noise_needs_a_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["noise", str(tmp_path)]) == 2
+    assert "summary file not found" in capsys.readouterr().err
+    (tmp_path / "summary.json").write_text('{"segments": [{"t_start": 0}]}')
+    assert main(["noise", str(tmp_path)]) == 2
+    assert "expected hallsnap's summary.json" in capsys.readouterr().err

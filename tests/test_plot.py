@@ -47,3 +47,27 @@ def test_long_trajectories_are_thinned() -> None:
     ax = plot.plot_trajectory(x, x)
     assert len(ax.get_lines()[0].get_xdata()) <= plot.MAX_POINTS
     plt.close("all")
+
+
+def test_doubtful_snaps_are_marked_in_the_report() -> None:
+    import matplotlib.pyplot as plt
+
+    from hallsnap import Odometry
+
+    hmap = toy_map("grid")
+    walk = ["00", "01", "11", "12", "02", "01", "00", "10", "20", "21", "22", "12", "11"]
+    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(0))
+    x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
+    on = (np.abs(y) < 1e-6) & (x > 0.5) & (x < 9.5) & (odo.dm > 0)
+    bent = Odometry(odo.t, np.where(on, odo.dm * 1.6, odo.dm), odo.dr)
+    run = snap_odometry(hmap, bent, start_at_node(hmap, "00", 0.0))
+    ax = plot.plot_corrections(run)
+    assert "doubtful snap" in [line.get_label() for line in ax.get_lines()]
+    plt.close("all")
+
+
+def test_the_noise_picture_is_a_png(tmp_path: Path) -> None:
+    t = np.arange(10.0)
+    p = tmp_path / "n.png"
+    plot.save_noise(p, t, np.r_[np.zeros(9), 0.5], np.zeros(10), np.r_[[False] * 9, True])
+    assert p.read_bytes()[:4] == b"\x89PNG"

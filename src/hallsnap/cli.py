@@ -9,29 +9,35 @@ traceback only with ``--debug``.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import logging
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from hallsnap import __version__
+from hallsnap.calibrate import Calibrated, Estimate, calibrate
 from hallsnap.errors import HallsnapError
-from hallsnap.io.atomic import OutputSet
+from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.maps import read_map
 from hallsnap.io.odometry_csv import read_odometry_csv
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
+from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
 from hallsnap.outputs import (
     LOCATE_FILES,
     SNAP_FILES,
+    Corrections,
     LocatedReadings,
     write_located,
+    write_noise,
     write_snap,
 )
 from hallsnap.pipeline import PathMatch, snap_odometry
@@ -141,6 +147,12 @@ def _parser() -> argparse.ArgumentParser:
         "demo", parents=[common], help="run the whole job on the bundled office floor"
     )
     _add_out(demo, "hallsnap-demo")
+    noise = sub.add_parser(
+        "noise", parents=[common], help="draw the corrections of a finished run (noise.png)"
+    )
+    noise.add_argument(
+        "run", type=Path, help="the output folder of hallsnap snap (or its summary.json)"
+    )
     return parser
 
 
@@ -204,6 +216,12 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
     )
     p.add_argument("--no-plot", action="store_true", help="do not draw report.png")
+    p.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="estimate the odometry's motion scale, turn scales and heading drift, "
+        "correct them and snap again until they settle",
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -219,7 +237,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         stream=sys.stderr,
     )
     try:
-        return {"snap": _snap, "locate": _locate, "demo": _demo}[args.command](args)
+        commands = {"snap": _snap, "locate": _locate, "demo": _demo, "noise": _noise}
+        return commands[args.command](args)
     except HallsnapError as err:
         if args.debug:
             raise
@@ -248,14 +267,15 @@ def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...]:
 
 def _run(
     hmap: HallwayMap, odometry_path: Path, starts: Sequence[Start], args: argparse.Namespace
-) -> PathMatch:
+) -> tuple[PathMatch, Calibrated | None]:
+    """Snap the log, and with ``--calibrate`` correct its systematic errors and snap again."""
     odometry = read_odometry_csv(odometry_path)
     if not np.any(odometry.dm):
         raise HallsnapError(f"{odometry_path}: no forward motion in the log; nothing to snap")
-    return snap_odometry(
+    snapper = functools.partial(
+        snap_odometry,
         hmap,
-        odometry,
-        starts,
+        starts=starts,
         method=args.method,
         metric=args.metric,
         straight_tolerance_deg=args.straight_tolerance,
@@ -264,33 +284,103 @@ def _run(
         min_length_m=args.min_length,
         open_end=args.open_end,
     )
+    if not getattr(args, "calibrate", False):
+        return snapper(odometry), None
+    calibrated = calibrate(odometry, snapper)
+    return calibrated.match, calibrated
 
 
 def _snap(args: argparse.Namespace) -> int:
-    hmap, match, found, files = _snap_and_write(args)
-    print(_describe(hmap, match))
-    if found is not None:
-        print(_describe_located(hmap, found, args.units))
-    print(_wrote(files))
+    done = _snap_and_write(args)
+    _print_snap(done, args.units)
     return 0
 
 
-def _snap_and_write(
-    args: argparse.Namespace,
-) -> tuple[HallwayMap, PathMatch, LocatedReadings | None, OutputSet]:
+@dataclass(frozen=True, slots=True, eq=False)
+class _SnapRun:
+    hmap: HallwayMap
+    match: PathMatch
+    calibrated: Calibrated | None
+    found: LocatedReadings | None
+    files: OutputSet
+
+
+def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
     hmap = read_map(args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
-    match = _run(hmap, args.odometry, starts, args)
+    match, calibrated = _run(hmap, args.odometry, starts, args)
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
-        write_snap(files, hmap, match, args.map, plot=not args.no_plot)
+        write_snap(files, hmap, match, args.map, plot=not args.no_plot, calibrated=calibrated)
         found = None
         if readings is not None:
             found = write_located(
                 files, hmap, match.path, readings, value=args.value, units=args.units
             )
-    return hmap, match, found, files
+    return _SnapRun(hmap, match, calibrated, found, files)
+
+
+def _print_snap(done: _SnapRun, units: str | None) -> None:
+    print(_describe(done.hmap, done.match))
+    print(_describe_noise(noise_of(done.match.result)))
+    if done.calibrated is not None:
+        print(_describe_calibration(done.hmap, done.calibrated))
+    if done.found is not None:
+        print(_describe_located(done.hmap, done.found, units))
+    print(_wrote(done.files))
+
+
+def _noise(args: argparse.Namespace) -> int:
+    summary_path = args.run / "summary.json" if args.run.is_dir() else args.run
+    check_readable(summary_path, "summary")
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise HallsnapError(f"{summary_path}: expected hallsnap's summary.json: {err}") from err
+    corrections = Corrections.from_summary(summary, str(summary_path))
+    noise = estimate_noise(corrections.motion_error, corrections.rotation_error_rad)
+    print(_describe_noise(noise))
+    with OutputSet(summary_path.parent) as files:
+        write_noise(
+            files, corrections, title=f"corrections each snap needed: {summary.get('map', '')}"
+        )
+    print(_wrote(files))
+    return 0
+
+
+def _describe_noise(noise: NoiseEstimate) -> str:
+    m, r = noise.motion, noise.rotation
+    text = (
+        f"noise: motion median {100 * m.median:+.1f} % (MAD {100 * m.mad:.1f} %, 90 % "
+        f"within {100 * m.p90_abs:.1f} %, max {100 * m.max_abs:.1f} %); rotation median "
+        f"{np.degrees(r.median):+.1f} deg (MAD {np.degrees(r.mad):.1f}, 90 % within "
+        f"{np.degrees(r.p90_abs):.1f}, max {np.degrees(r.max_abs):.1f} deg)"
+    )
+    if not noise.doubtful:
+        return text + "; no doubtful snaps"
+    lines = [text + f"; {len(noise.doubtful)} doubtful snap(s):"]
+    lines += [f"  segment {d.segment}: {d.reason}" for d in noise.doubtful[:10]]
+    if len(noise.doubtful) > 10:
+        lines.append(f"  ... and {len(noise.doubtful) - 10} more in summary.json")
+    return "\n".join(lines)
+
+
+def _describe_calibration(hmap: HallwayMap, calibrated: Calibrated) -> str:
+    c = calibrated.calibration
+
+    def show(e: Estimate, scale: float = 1.0, digits: int = 3) -> str:
+        return f"{e.value * scale:.{digits}f} +- {e.stderr * scale:.{digits}f}"
+
+    before, after = calibrated.first.result, calibrated.match.result
+    changed = "changed" if before.intersections != after.intersections else "unchanged"
+    return (
+        f"calibration ({len(calibrated.history) - 1} rounds): motion scale "
+        f"{show(c.motion_scale)}, turn scale left {show(c.turn_scale_left)} right "
+        f"{show(c.turn_scale_right)}, heading drift "
+        f"{show(c.drift_rad_s, float(np.degrees(60.0)), 2)} deg/min; score "
+        f"{before.score:.3f} -> {after.score:.3f}, path {changed}"
+    )
 
 
 def _locate(args: argparse.Namespace) -> int:
@@ -388,10 +478,10 @@ def _demo(args: argparse.Namespace) -> int:
             str(args.out),
         ]
         snap_args = _parser().parse_args(argv)
-        hmap, match, found, files = _snap_and_write(snap_args)
-    print(_describe(hmap, match))
+        done = _snap_and_write(snap_args)
+    _print_snap(done, "degC")
+    hmap, match, found = done.hmap, done.match, done.found
     if found is not None and found.values is not None:
-        print(_describe_located(hmap, found, "degC"))
         pieces, means = hallway_profile(hmap, found.located, found.values)
         cold = pieces[np.argmin(means)].mean(axis=0)
         spot = np.array([truth["cold_spot"]["x"], truth["cold_spot"]["y"]])
@@ -399,7 +489,6 @@ def _demo(args: argparse.Namespace) -> int:
             f"the coldest metre of hallway is {np.hypot(*(cold - spot)):.1f} m from the "
             f"draughty window at ({spot[0]:g}, {spot[1]:g}): see values.png"
         )
-    print(_wrote(files))
     ids = [hmap.ids[i] for i in match.result.intersections]
     if ids == truth["intersections"]:
         print(f"the path found is the known walk ({len(ids)} intersections)")

@@ -15,11 +15,14 @@ import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap import background
+from hallsnap.calibrate import Calibrated
+from hallsnap.errors import HallsnapError
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.readings import (
     Readings,
@@ -33,9 +36,18 @@ from hallsnap.map import HallwayMap
 from hallsnap.path import SnappedPath
 from hallsnap.pipeline import PathMatch
 
-__all__ = ["LOCATE_FILES", "SNAP_FILES", "LocatedReadings", "write_located", "write_snap"]
+__all__ = [
+    "LOCATE_FILES",
+    "SNAP_FILES",
+    "Corrections",
+    "LocatedReadings",
+    "calibration_dict",
+    "write_located",
+    "write_noise",
+    "write_snap",
+]
 
-SNAP_FILES = ("summary.json", "path.csv", "path.geojson", "report.png")
+SNAP_FILES = ("summary.json", "path.csv", "path.geojson", "report.png", "noise.png")
 LOCATE_FILES = ("readings.csv", "readings.geojson", "values.png")
 
 
@@ -50,12 +62,20 @@ class LocatedReadings:
 
 
 def write_snap(
-    files: OutputSet, hmap: HallwayMap, match: PathMatch, map_file: Path, *, plot: bool
+    files: OutputSet,
+    hmap: HallwayMap,
+    match: PathMatch,
+    map_file: Path,
+    *,
+    plot: bool,
+    calibrated: Calibrated | None = None,
 ) -> None:
     """Stage the files of a snap; ``summary.json`` records which map was used."""
     report = _start_report(files, hmap, match) if plot else None
     try:
         summary = {**summary_dict(hmap, match.result), "map_file": str(map_file.resolve())}
+        if calibrated is not None:
+            summary["calibration"] = calibration_dict(hmap, calibrated)
         files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
         write_path_csv(files.path("path.csv"), match.path)
         geo = path_geojson(hmap, match.result, match.path)
@@ -88,6 +108,65 @@ def write_located(
         label = f"{value} ({units})" if units else str(value)
         plot.save_values_map(files.path("values.png"), hmap, located, values, label=label)
     return LocatedReadings(readings, located, value, values)
+
+
+def calibration_dict(hmap: HallwayMap, calibrated: Calibrated) -> dict[str, object]:
+    """The ``"calibration"`` section: the estimates, each round, and what changed."""
+    before, after = calibrated.first.result, calibrated.match.result
+    return {
+        **calibrated.calibration.as_dict(),
+        "rounds": [c.as_dict() for c in calibrated.history],
+        "score_before": before.score,
+        "score_after": after.score,
+        "path_changed": before.intersections != after.intersections,
+        "intersections_before": [hmap.ids[i] for i in before.intersections],
+    }
+
+
+def write_noise(files: OutputSet, corrections: Corrections, *, title: str) -> bool:
+    """Stage ``noise.png`` of a run's corrections; False (and a warning) without matplotlib."""
+    if not _have_matplotlib("noise.png"):
+        return False
+    from hallsnap import plot
+
+    c = corrections
+    plot.save_noise(
+        files.path("noise.png"),
+        c.t_start_s,
+        c.motion_error,
+        c.rotation_error_rad,
+        c.doubtful,
+        title=title,
+    )
+    return True
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Corrections:
+    """Per segment of a finished run: start time, corrections, and doubtful flags."""
+
+    t_start_s: NDArray[np.float64]
+    motion_error: NDArray[np.float64]
+    rotation_error_rad: NDArray[np.float64]
+    doubtful: NDArray[np.bool_]
+
+    @classmethod
+    def from_summary(cls, summary: dict[str, Any], where: str) -> Corrections:
+        """From a ``summary.json`` document; ``where`` names it in errors."""
+        try:
+            segs = summary["segments"]
+            values = [
+                [float(s[k]) for k in ("t_start", "motion_error", "rotation_error_rad")]
+                for s in segs
+            ]
+            doubtful = [bool(s.get("doubtful", False)) for s in segs]
+        except (KeyError, TypeError, ValueError) as err:
+            raise HallsnapError(
+                f"{where}: expected hallsnap's summary.json, whose segments carry t_start, "
+                f"motion_error and rotation_error_rad ({type(err).__name__}: {err})"
+            ) from err
+        a = np.array(values, dtype=np.float64).reshape(-1, 3)
+        return cls(a[:, 0], a[:, 1], a[:, 2], np.array(doubtful, dtype=bool))
 
 
 def _start_report(files: OutputSet, hmap: HallwayMap, match: PathMatch) -> background.Job | None:

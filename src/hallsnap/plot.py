@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from hallsnap.errors import MissingExtraError
 from hallsnap.locate import Located, hallway_profile
 from hallsnap.map import HallwayMap
+from hallsnap.noise import noise_of
 from hallsnap.pipeline import PathMatch
 
 if TYPE_CHECKING:
@@ -25,15 +26,18 @@ if TYPE_CHECKING:
 __all__ = [
     "plot_corrections",
     "plot_map",
+    "plot_noise",
     "plot_report",
     "plot_trajectory",
     "plot_values",
+    "save_noise",
     "save_report",
     "save_values_map",
 ]
 
 MAX_POINTS = 20_000
 RAW_COLOUR, PATH_COLOUR, MAP_COLOUR = "#d62728", "#2ca02c", "#b0b0b0"
+DOUBT_COLOUR = "#d62728"
 
 
 def _new_axes() -> Axes:
@@ -119,6 +123,18 @@ def plot_corrections(match: PathMatch, ax: Axes | None = None) -> Axes:
         x = np.repeat(k + offset, 3)
         y = np.column_stack([np.zeros_like(values), values, np.full_like(values, np.nan)])
         ax.plot(x, y.ravel(), color=colour, linewidth=width, label=label)
+    doubtful = [d.segment for d in noise_of(match.result).doubtful]
+    if doubtful:
+        ax.plot(
+            k[doubtful],
+            np.maximum(motion, rotation)[doubtful],
+            "x",
+            color=DOUBT_COLOUR,
+            markersize=8,
+            markeredgewidth=2,
+            label="doubtful snap",
+            linestyle="none",
+        )
     ax.autoscale_view()
     ax.axhline(0, color="black", linewidth=0.5)
     ax.set_xlim(-0.5, max(len(segs) - 0.5, 0.5))
@@ -242,5 +258,86 @@ def save_values_map(
         ) from err
     fig = Figure(figsize=(9, 7), layout="constrained")
     plot_values(hmap, located, values, fig.subplots(), label=label)
+    FigureCanvasAgg(fig)
+    fig.savefig(os.fspath(path), format="png", dpi=110)
+
+
+def plot_noise(
+    t_s: NDArray[np.float64],
+    errors: NDArray[np.float64],
+    doubtful: NDArray[np.bool_],
+    axes: tuple[Axes, Axes] | None = None,
+    *,
+    label: str,
+) -> tuple[Axes, Axes]:
+    """One kind of correction along the trajectory, flagged snaps marked, and its histogram.
+
+    Like the bottom row of the paper's Fig. 5: ``errors`` per segment at the segments'
+    start times ``t_s``; the segments in ``doubtful`` are red crosses.
+    """
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, (along, hist) = plt.subplots(1, 2, width_ratios=[3, 1])
+    else:
+        along, hist = axes
+    x = np.repeat(t_s, 3)
+    y = np.column_stack([np.zeros_like(errors), errors, np.full_like(errors, np.nan)]).ravel()
+    along.plot(x, y, color="#1f77b4", linewidth=1.5)
+    along.plot(t_s, errors, "o", color="#1f77b4", markersize=3)
+    if doubtful.any():
+        along.plot(
+            t_s[doubtful],
+            errors[doubtful],
+            "x",
+            color=DOUBT_COLOUR,
+            markersize=9,
+            markeredgewidth=2,
+            label="doubtful snap",
+            linestyle="none",
+        )
+        along.legend(fontsize=7, loc="upper right")
+    along.axhline(0, color="black", linewidth=0.5)
+    along.set_ylabel(label)
+    finite = errors[np.isfinite(errors)]
+    hist.hist(
+        finite, bins=max(5, min(40, finite.size // 3)), orientation="horizontal", color="#1f77b4"
+    )
+    hist.set_xlabel("segments")
+    hist.sharey(along)
+    return along, hist
+
+
+def save_noise(
+    path: str | os.PathLike[str],
+    t_s: NDArray[np.float64],
+    motion_error: NDArray[np.float64],
+    rotation_error_rad: NDArray[np.float64],
+    doubtful: NDArray[np.bool_],
+    *,
+    title: str = "",
+) -> None:
+    """Write the corrections picture (motion above, rotation below) as a PNG."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as err:
+        raise MissingExtraError(
+            "the noise picture needs matplotlib: pip install 'hallsnap[plot]'"
+        ) from err
+    fig = Figure(figsize=(9, 6), layout="constrained")
+    grid = fig.subplots(2, 2, width_ratios=[3, 1])
+    plot_noise(
+        t_s, 100 * motion_error, doubtful, (grid[0, 0], grid[0, 1]), label="motion error (%)"
+    )
+    plot_noise(
+        t_s,
+        np.degrees(rotation_error_rad),
+        doubtful,
+        (grid[1, 0], grid[1, 1]),
+        label="rotation error (deg)",
+    )
+    grid[1, 0].set_xlabel("segment start (s)")
+    fig.suptitle(title or "corrections each snap needed", fontsize=10)
     FigureCanvasAgg(fig)
     fig.savefig(os.fspath(path), format="png", dpi=110)

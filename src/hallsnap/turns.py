@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from hallsnap.geometry import wrap_angle
 from hallsnap.odometry import Odometry
 
-__all__ = ["Track", "Turn", "consolidate", "detect_turns", "reversals"]
+__all__ = ["Track", "Turn", "consolidate", "detect_turns", "reversals", "settled_heading"]
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -199,15 +199,19 @@ def settled_rotations(
     last = track.heading.size - 1
     left = np.concatenate([[0], hi[:-1]]) if bounded else np.zeros_like(lo)
     right = np.concatenate([lo[1:], [last]]) if bounded else np.full_like(hi, last)
-    before = _window_mean(track, left, lo, settle_m, end=True)
-    after = _window_mean(track, hi, right, settle_m, end=False)
+    before = settled_heading(track, left, lo, settle_m, end=True)[0]
+    after = settled_heading(track, hi, right, settle_m, end=False)[0]
     return after - before
 
 
-def _window_mean(
-    track: Track, lows: IntArray, highs: IntArray, settle_m: float, *, end: bool
-) -> FloatArray:
-    """Travel-weighted mean heading over ``settle_m`` at the end (or start) of each stretch."""
+def settled_heading(
+    track: Track, lows: IntArray, highs: IntArray, settle_m: float | FloatArray, *, end: bool
+) -> tuple[FloatArray, FloatArray]:
+    """Travel-weighted mean heading over ``settle_m`` at the end (or start) of each stretch.
+
+    Stretch ``k`` runs from the heading after ``lows[k]`` samples to the one after
+    ``highs[k]``.  Also returns the time in the middle of each window.
+    """
     distance, heading = track.distance, track.heading
     if end:
         a = np.maximum(lows, np.searchsorted(distance, distance[highs] - settle_m, "left"))
@@ -220,7 +224,9 @@ def _window_mean(
     fallback = heading[a] if end else heading[b]
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = (track.weighted_heading_sum[b + 1] - track.weighted_heading_sum[a + 1]) / w
-    return np.where(w > 1e-9, mean, fallback)
+    last = track.t.size - 1
+    middle = (track.t[np.clip(a - 1, 0, last)] + track.t[np.clip(b - 1, 0, last)]) / 2
+    return np.where(w > 1e-9, mean, fallback), middle
 
 
 def consolidate(

@@ -22,6 +22,7 @@ from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
 from hallsnap.io.textfmt import write_csv
 from hallsnap.map import HallwayMap
+from hallsnap.noise import noise_of
 from hallsnap.path import SnappedPath
 from hallsnap.snap.result import SnapResult
 
@@ -29,8 +30,10 @@ __all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_
 
 
 def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
-    """The ``summary.json`` document for a snap."""
+    """The ``summary.json`` document for a snap, with its coarse noise and doubtful snaps."""
     ids = hmap.ids
+    noise = noise_of(result)
+    doubts = {d.segment: d.reason for d in noise.doubtful}
     return {
         "method": result.method,
         "metric": result.metric,
@@ -43,6 +46,7 @@ def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
         },
         "intersections": [ids[i] for i in result.intersections],
         "score": result.score,
+        "noise": noise.as_dict(),
         "segments": [
             {
                 "index": s.segment.index,
@@ -59,8 +63,10 @@ def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
                 "motion_error": s.motion_error,
                 "rotation_error_rad": s.rotation_error_rad,
                 "cost": s.cost,
+                "doubtful": k in doubts,
+                "doubt": doubts.get(k),
             }
-            for s in result.segments
+            for k, s in enumerate(result.segments)
         ],
     }
 

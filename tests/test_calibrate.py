@@ -1,0 +1,73 @@
+from __future__ import annotations
+
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from conftest import toy_map
+from hallsnap import OdometryNoise, snap_odometry, start_at_node, walk_odometry
+from hallsnap.calibrate import Calibration, Estimate, calibrate, correct, estimate_systematic
+from hallsnap.io import read_map
+from hallsnap.simulate import random_walk
+
+SENSOR = OdometryNoise(
+    motion_scale=1.04,
+    turn_scale_left=0.95,
+    turn_scale_right=1.06,
+    gyro_bias_rad_s=0.002,
+    motion_noise=0.03,
+    rotation_noise_rad=0.0015,
+    wobble_rad=0.03,
+)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_known_scales_come_back_within_one_percent(seed: int) -> None:
+    with resources.as_file(resources.files("hallsnap") / "data" / "office.json") as p:
+        hmap = read_map(p)
+    rng = np.random.default_rng(seed)
+    walk = random_walk(hmap, 100, rng=rng, start="R0C0")
+    d = hmap.xy_m[walk[1]] - hmap.xy_m[walk[0]]
+    starts = start_at_node(hmap, "R0C0", float(np.arctan2(d[1], d[0])))
+    odo = walk_odometry(
+        hmap, walk, rng=rng, noise=SENSOR, speed_mps=1.1, speed_variation=0.2, stop_probability=0.2
+    )
+    done = calibrate(odo, lambda o: snap_odometry(hmap, o, starts))
+    c = done.calibration
+    assert c.motion_scale.value == pytest.approx(1.04, rel=0.01)
+    assert c.turn_scale_left.value == pytest.approx(0.95, rel=0.01)
+    assert c.turn_scale_right.value == pytest.approx(1.06, rel=0.01)
+    assert c.drift_rad_s.value == pytest.approx(0.002, abs=0.001)
+    assert 0 < c.turn_scale_left.stderr < 0.02
+    assert [hmap.ids[i] for i in done.match.result.intersections] == [hmap.ids[i] for i in walk]
+
+
+def test_a_perfect_sensor_needs_no_correction(rng: np.random.Generator) -> None:
+    hmap = toy_map("grid")
+    walk = random_walk(hmap, 40, rng=rng, start="00")
+    d = hmap.xy_m[walk[1]] - hmap.xy_m[walk[0]]
+    starts = start_at_node(hmap, "00", float(np.arctan2(d[1], d[0])))
+    odo = walk_odometry(hmap, walk, rng=rng)
+    c = estimate_systematic(snap_odometry(hmap, odo, starts))
+    assert c.motion_scale.value == pytest.approx(1.0, abs=1e-6)
+    assert c.turn_scale_left.value == pytest.approx(1.0, abs=1e-6)
+    assert c.drift_rad_s.value == pytest.approx(0.0, abs=1e-9)
+
+
+def test_correcting_undoes_the_systematic_errors(rng: np.random.Generator) -> None:
+    hmap = toy_map("grid")
+    walk = ["00", "01", "11", "10", "20"]
+    true = walk_odometry(hmap, walk, rng=rng)
+    bent = walk_odometry(hmap, walk, rng=rng, noise=OdometryNoise(motion_scale=1.1))
+    fix = Calibration(motion_scale=Estimate(1.1, 0.0, 1))
+    np.testing.assert_allclose(correct(bent, fix).dm, true.dm)
+
+
+def test_without_turns_the_turn_scales_are_unknown(rng: np.random.Generator) -> None:
+    hmap = toy_map("corridor")
+    odo = walk_odometry(hmap, ["A", "B"], rng=rng)
+    c = estimate_systematic(snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0)))
+    assert np.isnan(c.turn_scale_left.value)
+    assert c.as_dict()["turn_scale_left"] == {"value": None, "stderr": None, "count": 0}
+    assert np.allclose(correct(odo, c).dr, odo.dr)  # unknown scales change nothing
