@@ -53,8 +53,8 @@ from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import place_samples
 from hallsnap.pipeline import merge_length_m, turn_threshold_rad
+from hallsnap.search import snap, start_at_node
 from hallsnap.segment import segment_turns
-from hallsnap.snap import snap, start_at_node
 
 HERE = Path(__file__).resolve().parent
 WORK = HERE / "_work"

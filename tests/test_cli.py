@@ -36,7 +36,7 @@ def test_snap_writes_every_output(
     assert sorted(p.name for p in out.iterdir()) == OUTPUTS
     summary = json.loads((out / "summary.json").read_text())
     assert summary["intersections"] == ["00", "01", "02", "12", "11"]
-    assert summary["method"] == "greedy"
+    assert summary["method"] == "global"
     assert summary["metric"] == "relative"
     assert [s["from"] for s in summary["segments"]] == ["00", "02", "12"]
     assert set(summary["segments"][0]) >= {
@@ -458,3 +458,89 @@ def test_noise_needs_a_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str
     (tmp_path / "summary.json").write_text('{"segments": [{"t_start": 0}]}')
     assert main(["noise", str(tmp_path)]) == 2
     assert "expected hallsnap's summary.json" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("method", ["greedy", "beam", "global"])
+def test_every_method_runs_from_the_command_line(
+    grid_files: tuple[Path, Path], tmp_path: Path, method: str
+) -> None:
+    out = tmp_path / method
+    assert (
+        main(
+            [
+                "snap",
+                *map(str, grid_files),
+                "--start",
+                "00",
+                "--heading",
+                "0",
+                "--method",
+                method,
+                "--beam-width",
+                "3",
+                "--no-plot",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["method"] == method
+    assert summary["intersections"] == ["00", "01", "02", "12", "11"]
+
+
+def test_alternatives_come_with_confidences(grid_files: tuple[Path, Path], tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                "snap",
+                *map(str, grid_files),
+                "--start",
+                "00",
+                "--heading",
+                "0",
+                "--alternatives",
+                "4",
+                "--no-plot",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    found = json.loads((out / "summary.json").read_text())["alternatives"]
+    assert len(found) == 4
+    assert found[0]["intersections"] == ["00", "01", "02", "12", "11"]
+    assert [a["score"] for a in found] == sorted(a["score"] for a in found)
+    assert sum(a["confidence"] for a in found) == pytest.approx(1.0)
+    assert found[0]["confidence"] > 0.9
+    assert len({tuple(a["intersections"]) for a in found}) == 4
+
+
+def test_start_auto_localises_the_walk(tmp_path: Path) -> None:
+    from importlib import resources
+
+    data = resources.files("hallsnap") / "data"
+    out = tmp_path / "out"
+    with resources.as_file(data) as folder:
+        assert (
+            main(
+                [
+                    "snap",
+                    str(folder / "office.json"),
+                    str(folder / "demo_odometry.csv"),
+                    "--start",
+                    "auto",
+                    "--no-plot",
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 0
+        )
+    truth = json.loads((data / "demo_truth.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["intersections"] == truth["intersections"]
+    assert summary["start"]["intersection"] == "R0C0"

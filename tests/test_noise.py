@@ -48,7 +48,9 @@ def test_a_wrong_snap_forced_by_a_corrupted_segment_is_flagged(
     x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
     on = (np.abs(y) < 1e-6) & (x > 0.5) & (x < 9.5) & (odo.dm > 0)
     dm = np.where(on, odo.dm * 1.6, odo.dm)
-    run = snap_odometry(hmap, Odometry(odo.t, dm, odo.dr), start_at_node(hmap, "00", 0.0))
+    run = snap_odometry(
+        hmap, Odometry(odo.t, dm, odo.dr), start_at_node(hmap, "00", 0.0), method="greedy"
+    )
     assert [hmap.ids[i] for i in run.result.intersections][:3] == ["00", "01", "02"]
     noise = noise_of(run.result)
     corrupted = next(

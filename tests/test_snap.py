@@ -105,6 +105,7 @@ def test_a_metric_is_a_function_handed_to_the_search() -> None:
         [seg(0, 3.0, 0), seg(1, 50.0, -80)],
         start_at_node(hmap, "A", 0.0),
         metric=rotation_only,
+        method="greedy",
     )
     assert result.metric == "rotation_only"
     assert ids(hmap, result.intersections) == ["A", "B", "D"]
@@ -130,7 +131,9 @@ def test_a_start_pose_mid_hallway_snaps_the_rest_of_it() -> None:
 
 def test_greedy_cannot_recover_but_scores_what_it_chose() -> None:
     hmap = toy_map("T")
-    result = snap(hmap, [seg(0, 20.0, 0), seg(1, 12.0, 95)], start_at_node(hmap, "A", 0.0))
+    result = snap(
+        hmap, [seg(0, 20.0, 0), seg(1, 12.0, 95)], start_at_node(hmap, "A", 0.0), method="greedy"
+    )
     expected = relative_similarity(12.0, np.radians(95), 15.0, np.pi / 2)
     assert result.score == pytest.approx(float(expected))
 

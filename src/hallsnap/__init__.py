@@ -13,7 +13,7 @@ The pieces, in the order a snap uses them:
 - :class:`HallwayMap` (:mod:`hallsnap.map`): intersections and straight hallways;
 - :class:`Odometry` (:mod:`hallsnap.odometry`): ``t``, ``dm``, ``dr`` arrays; dead reckoning;
 - :func:`segment_turns` (:mod:`hallsnap.segment`): cut the log at its turns;
-- :func:`snap` (:mod:`hallsnap.snap`): choose a hallway run for each segment;
+- :func:`snap` (:mod:`hallsnap.search`): choose a hallway run for each segment;
 - :func:`place_samples` (:mod:`hallsnap.path`): a map pose for every sample;
 - :func:`snap_odometry` (:mod:`hallsnap.pipeline`): all of the above in one call.
 """
@@ -27,9 +27,7 @@ from hallsnap.map import HallwayMap, Moves
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
 from hallsnap.pipeline import PathMatch, snap_odometry
-from hallsnap.segment import Segment, segment_turns
-from hallsnap.simulate import OdometryNoise, random_walk, walk_odometry
-from hallsnap.snap import (
+from hallsnap.search import (
     Method,
     MetricName,
     SnappedSegment,
@@ -41,6 +39,8 @@ from hallsnap.snap import (
     start_at_node,
     start_at_pose,
 )
+from hallsnap.segment import Segment, segment_turns
+from hallsnap.simulate import OdometryNoise, random_walk, walk_odometry
 
 __version__ = "0.1.0"
 

@@ -41,11 +41,19 @@ from hallsnap.outputs import (
     write_snap,
 )
 from hallsnap.pipeline import PathMatch, snap_odometry
-from hallsnap.snap import Method, MetricName, Start, start_at_node, start_at_pose
+from hallsnap.search import (
+    Method,
+    MetricName,
+    Start,
+    alternatives,
+    start_at_node,
+    start_at_pose,
+)
 
 __all__ = ["main"]
 
 DEMO_MISMATCH = 3
+AUTO = "auto"
 
 
 def _number(text: str, what: str = "a number") -> float:
@@ -80,6 +88,16 @@ def _tolerance(text: str) -> float:
     return value
 
 
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
 def _positive(text: str) -> float:
     value = _number(text)
     if value <= 0:
@@ -106,7 +124,12 @@ def _parser() -> argparse.ArgumentParser:
     snap.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
     snap.add_argument("odometry", type=Path, help="odometry CSV (t,dm,dr or t,x,y,theta)")
     where = snap.add_mutually_exclusive_group(required=True)
-    where.add_argument("--start", metavar="NODE", help="start intersection id")
+    where.add_argument(
+        "--start",
+        metavar="NODE",
+        help="start intersection id, or auto: search every intersection and "
+        "heading (global localisation)",
+    )
     where.add_argument(
         "--start-pose",
         metavar="X,Y,DEG",
@@ -180,7 +203,27 @@ def _add_readings_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_snap_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--method", choices=[m.value for m in Method], default=Method.GREEDY.value)
+    p.add_argument(
+        "--method",
+        choices=[m.value for m in Method],
+        default=Method.GLOBAL.value,
+        help="greedy: the paper's search; beam: keep --beam-width guesses; "
+        "global: the best total cost over all walks (default)",
+    )
+    p.add_argument(
+        "--beam-width",
+        type=_count,
+        default=5,
+        metavar="K",
+        help="partial paths kept by --method beam (default 5)",
+    )
+    p.add_argument(
+        "--alternatives",
+        type=_count,
+        default=0,
+        metavar="N",
+        help="also list the N best distinct paths with a confidence in summary.json",
+    )
     p.add_argument(
         "--metric", choices=[m.value for m in MetricName], default=MetricName.RELATIVE.value
     )
@@ -255,7 +298,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
 
 
-def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...]:
+def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...] | None:
+    """The starts to try; ``None`` for ``--start auto`` (unless a node is called auto)."""
+    if args.start == AUTO and AUTO not in hmap.ids:
+        if args.heading is not None:
+            raise HallsnapError("--heading needs a known --start, not auto")
+        return None
     if args.start_pose is not None:
         if args.heading is not None:
             raise HallsnapError("--heading goes with --start; --start-pose carries its own")
@@ -266,7 +314,10 @@ def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...]:
 
 
 def _run(
-    hmap: HallwayMap, odometry_path: Path, starts: Sequence[Start], args: argparse.Namespace
+    hmap: HallwayMap,
+    odometry_path: Path,
+    starts: Sequence[Start] | None,
+    args: argparse.Namespace,
 ) -> tuple[PathMatch, Calibrated | None]:
     """Snap the log, and with ``--calibrate`` correct its systematic errors and snap again."""
     odometry = read_odometry_csv(odometry_path)
@@ -283,6 +334,7 @@ def _run(
         min_turn_rad=None if args.min_turn is None else float(np.radians(args.min_turn)),
         min_length_m=args.min_length,
         open_end=args.open_end,
+        beam_width=max(1, args.beam_width),
     )
     if not getattr(args, "calibrate", False):
         return snapper(odometry), None
@@ -311,8 +363,27 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
+    ranked = []
+    if args.alternatives:
+        ranked = alternatives(
+            hmap,
+            match.segments,
+            starts,
+            args.alternatives,
+            metric=args.metric,
+            straight_tolerance_deg=args.straight_tolerance,
+            open_end=args.open_end,
+        )
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
-        write_snap(files, hmap, match, args.map, plot=not args.no_plot, calibrated=calibrated)
+        write_snap(
+            files,
+            hmap,
+            match,
+            args.map,
+            plot=not args.no_plot,
+            calibrated=calibrated,
+            ranked=ranked,
+        )
         found = None
         if readings is not None:
             found = write_located(

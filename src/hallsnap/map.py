@@ -217,7 +217,9 @@ class HallwayMap:
         d = self.xy_m[other] - self.xy_m[node]
         return np.asarray(np.arctan2(d[:, 1], d[:, 0]), dtype=np.float64)
 
-    def moves(self, *, straight_tolerance_deg: float = 10.0) -> Moves:
+    def moves(
+        self, *, straight_tolerance_deg: float = 10.0, max_length_m: float = np.inf
+    ) -> Moves:
         """Enumerate every straight run from every intersection.
 
         A run follows one hallway, then keeps going through an intersection into a
@@ -228,6 +230,11 @@ class HallwayMap:
         ----------
         straight_tolerance_deg : float, keyword-only
             Largest bend, in degrees, still counted as going straight through.
+        max_length_m : float, keyword-only
+            Runs through intersections stop growing beyond this length (every single
+            hallway is a run whatever its length).  A long corridor with many doors has
+            a number of runs that grows with the square of its intersections; a search
+            whose longest segment is far shorter needs none of the long ones.
 
         Returns
         -------
@@ -238,7 +245,7 @@ class HallwayMap:
                 "straight_tolerance_deg: expected a value in [0, 90), "
                 f"got {straight_tolerance_deg}"
             )
-        return _enumerate_moves(self, np.radians(straight_tolerance_deg))
+        return _enumerate_moves(self, np.radians(straight_tolerance_deg), max_length_m)
 
     def smallest_turn_rad(self, *, straight_tolerance_deg: float = 10.0) -> float:
         """The smallest turn a device can make from one hallway into another.
@@ -356,7 +363,7 @@ def _check_hallways(ids: Sequence[str], xy: FloatArray, edges: IntArray) -> None
         raise MapError(f"hallways: duplicate hallway {ids[dup[0]]!r}-{ids[dup[1]]!r}")
 
 
-def _enumerate_moves(hmap: HallwayMap, tol_rad: float) -> Moves:
+def _enumerate_moves(hmap: HallwayMap, tol_rad: float, max_length_m: float) -> Moves:
     n = len(hmap)
     adjacency: list[list[int]] = [[] for _ in range(n)]
     for i, j in hmap.hallways.tolist():
@@ -368,7 +375,7 @@ def _enumerate_moves(hmap: HallwayMap, tol_rad: float) -> Moves:
     lengths: list[float] = []
     for s in range(n):
         for first in adjacency[s]:
-            _runs_from(s, first, straight_on, xy, chains, lengths)
+            _runs_from(s, first, straight_on, xy, chains, lengths, max_length_m)
     order = sorted(range(len(chains)), key=lambda k: chains[k][0])
     return _moves_from_chains([chains[k] for k in order], [lengths[k] for k in order], xy, n)
 
@@ -396,6 +403,7 @@ def _runs_from(
     xy: FloatArray,
     chains: list[tuple[int, ...]],
     lengths: list[float],
+    max_length_m: float,
 ) -> None:
     """Append every straight run that begins with hallway ``start``-``first`` (depth first)."""
     stack: list[tuple[tuple[int, ...], float]] = [((start, first), _distance(xy, start, first))]
@@ -404,11 +412,12 @@ def _runs_from(
         chains.append(chain)
         lengths.append(length)
         last = chain[-1]
-        stack.extend(
+        longer = [
             ((*chain, nxt), length + _distance(xy, last, nxt))
             for nxt in reversed(straight_on[chain[-2], last])
             if nxt not in chain
-        )
+        ]
+        stack.extend(c for c in longer if c[1] <= max_length_m)
 
 
 def _direction(xy: FloatArray, i: int, j: int) -> float:

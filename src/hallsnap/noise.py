@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hallsnap.snap.result import SnapResult
+from hallsnap.search.result import SnapResult
 
 __all__ = ["Doubt", "NoiseEstimate", "Spread", "estimate_noise", "noise_of"]
 

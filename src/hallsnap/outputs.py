@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,7 @@ from hallsnap.locate import Located, locate_readings
 from hallsnap.map import HallwayMap
 from hallsnap.path import SnappedPath
 from hallsnap.pipeline import PathMatch
+from hallsnap.search import Ranked
 
 __all__ = [
     "LOCATE_FILES",
@@ -69,6 +71,7 @@ def write_snap(
     *,
     plot: bool,
     calibrated: Calibrated | None = None,
+    ranked: Sequence[Ranked] = (),
 ) -> None:
     """Stage the files of a snap; ``summary.json`` records which map was used."""
     report = _start_report(files, hmap, match) if plot else None
@@ -76,6 +79,8 @@ def write_snap(
         summary = {**summary_dict(hmap, match.result), "map_file": str(map_file.resolve())}
         if calibrated is not None:
             summary["calibration"] = calibration_dict(hmap, calibrated)
+        if ranked:
+            summary["alternatives"] = [alternative_dict(hmap, r) for r in ranked]
         files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
         write_path_csv(files.path("path.csv"), match.path)
         geo = path_geojson(hmap, match.result, match.path)
@@ -108,6 +113,16 @@ def write_located(
         label = f"{value} ({units})" if units else str(value)
         plot.save_values_map(files.path("values.png"), hmap, located, values, label=label)
     return LocatedReadings(readings, located, value, values)
+
+
+def alternative_dict(hmap: HallwayMap, ranked: Ranked) -> dict[str, object]:
+    """One entry of ``"alternatives"``: the path, its score and its confidence."""
+    nodes = [ranked.start.node, *(n for s in ranked.segments for n in s.nodes[1:])]
+    return {
+        "intersections": [hmap.ids[i] for i in nodes],
+        "score": ranked.score,
+        "confidence": ranked.confidence,
+    }
 
 
 def calibration_dict(hmap: HallwayMap, calibrated: Calibrated) -> dict[str, object]:

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
-from hallsnap.snap.result import SnapResult
+from hallsnap.search.result import SnapResult
 
 __all__ = ["SnappedPath", "place_samples"]
 

@@ -23,8 +23,8 @@ import numpy as np
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
+from hallsnap.search import Method, Metric, MetricName, SnapResult, Start, snap
 from hallsnap.segment import Segment, segment_turns
-from hallsnap.snap import Method, Metric, MetricName, SnapResult, Start, snap
 
 __all__ = ["PathMatch", "merge_length_m", "snap_odometry", "turn_threshold_rad"]
 
@@ -87,9 +87,9 @@ def merge_length_m(hmap: HallwayMap) -> float:
 def snap_odometry(
     hmap: HallwayMap,
     odometry: Odometry,
-    starts: Sequence[Start],
+    starts: Sequence[Start] | None,
     *,
-    method: str | Method = Method.GREEDY,
+    method: str | Method = Method.GLOBAL,
     metric: str | Metric = MetricName.RELATIVE,
     straight_tolerance_deg: float = 10.0,
     window_s: float = 1.5,
@@ -97,6 +97,7 @@ def snap_odometry(
     min_length_m: float | None = None,
     settle_m: float = 3.0,
     open_end: bool = False,
+    beam_width: int = 5,
 ) -> PathMatch:
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
@@ -105,9 +106,9 @@ def snap_odometry(
     ``min_length_m`` defaults to :func:`merge_length_m`: turns closer together than a
     fraction of the shortest hallway are one turn done in several goes.  The other
     keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``, ``min_length_m``,
-    ``settle_m``), :func:`hallsnap.snap` (``method``, ``metric``,
-    ``straight_tolerance_deg``, ``open_end``) and :func:`hallsnap.place_samples`
-    (``open_end``).
+    ``settle_m``), :func:`hallsnap.snap` (``starts``, which may be ``None`` for an unknown
+    start, ``method``, ``metric``, ``straight_tolerance_deg``, ``open_end``,
+    ``beam_width``) and :func:`hallsnap.place_samples` (``open_end``).
     """
     segments = segment_turns(
         odometry,
@@ -124,6 +125,7 @@ def snap_odometry(
         metric=metric,
         straight_tolerance_deg=straight_tolerance_deg,
         open_end=open_end,
+        beam_width=beam_width,
     )
     path = place_samples(hmap, odometry, result, open_end=open_end)
     return PathMatch(odometry, segments, result, path)

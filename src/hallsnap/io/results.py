@@ -24,7 +24,7 @@ from hallsnap.io.textfmt import write_csv
 from hallsnap.map import HallwayMap
 from hallsnap.noise import noise_of
 from hallsnap.path import SnappedPath
-from hallsnap.snap.result import SnapResult
+from hallsnap.search.result import SnapResult
 
 __all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_path_csv"]
 

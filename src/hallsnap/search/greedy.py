@@ -14,10 +14,11 @@ import numpy as np
 
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap, Moves
+from hallsnap.search.costs import step_costs, travel_updates
+from hallsnap.search.metrics import Metric
+from hallsnap.search.result import SnappedSegment
+from hallsnap.search.start import Start
 from hallsnap.segment import Segment
-from hallsnap.snap.metrics import Metric
-from hallsnap.snap.result import SnappedSegment
-from hallsnap.snap.start import Start
 
 __all__ = ["greedy_snap"]
 
@@ -32,41 +33,6 @@ def candidates(
     hm = moves.length_m[idx] - offset_m
     keep = hm > 1e-6
     return idx[keep], hm[keep]
-
-
-def travel_updates(segments: Sequence[Segment]) -> tuple[np.ndarray, np.ndarray]:
-    """The segments as moves of the direction of travel: lengths ``dM`` and turns ``dR``.
-
-    A segment driven backwards (negative length) travels against the device's heading,
-    so where the device starts or stops backing up the direction of travel turns by an
-    extra half turn.
-    """
-    length = np.array([s.length_m for s in segments], dtype=np.float64)
-    back = length < 0
-    flips = back != np.concatenate([[False], back[:-1]])
-    turn = np.array([s.turn_rad for s in segments], dtype=np.float64) + np.pi * flips
-    return np.abs(length), turn
-
-
-def step_costs(
-    metric: Metric,
-    dm_m: float,
-    dr_rad: float,
-    hm_m: np.ndarray,
-    hr_rad: np.ndarray,
-    *,
-    open_end: bool,
-) -> np.ndarray:
-    """The metric for one move against candidates; an open end forgives stopping short.
-
-    With ``open_end`` (the last segment of a log that stops mid-hallway), a candidate
-    longer than the segment is compared as if it ended where the device stopped; among
-    those, the shortest wins.
-    """
-    if not open_end:
-        return metric(dm_m, dr_rad, hm_m, hr_rad)
-    reach = np.minimum(hm_m, max(dm_m, 1e-6))
-    return metric(dm_m, dr_rad, reach, hr_rad) + 1e-9 * hm_m
 
 
 def greedy_snap(

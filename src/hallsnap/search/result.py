@@ -8,8 +8,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.geometry import wrap_angle
+from hallsnap.search.start import Start
 from hallsnap.segment import Segment
-from hallsnap.snap.start import Start
 
 __all__ = ["SnapResult", "SnappedSegment"]
 

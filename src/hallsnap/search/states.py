@@ -1,0 +1,173 @@
+"""The search space shared by beam and global search: arrival states and transitions.
+
+Where a device can be after a segment is an intersection *and* the hallway it arrived by,
+because the next segment's rotation ``hR`` is measured from that hallway's direction.  So
+a state is a directed hallway ``a -> b`` (the device is at ``b``, heading along it), and a
+transition is a straight run (a :class:`~hallsnap.map.Moves` entry) leaving ``b``, which
+arrives in the state of its last hallway.  All of it is flat integer arrays, so that a
+search step is a few vectorised passes.
+
+Where the search starts is a set of first moves: from each :class:`Start`, the runs it may
+take (for a start on a hallway, only along it, and shortened by what is behind the
+device), each with its ``hR`` from the start heading; with an unknown heading (global
+localisation) every run of the map, whose first rotation is then free.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.geometry import wrap_angle
+from hallsnap.map import HallwayMap, Moves
+from hallsnap.search.start import Start
+
+__all__ = ["FirstMoves", "StateSpace", "first_moves"]
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class StateSpace:
+    """States (directed hallways) and transitions (runs leaving a state's intersection).
+
+    Attributes
+    ----------
+    arrive : ndarray of int, shape (moves,)
+        The state each move arrives in.
+    src, move, dest : ndarray of int, shape (t,)
+        Each transition: from state, by move, to state; sorted by ``dest``.
+    hm_m, hr_rad : ndarray, shape (t,)
+        The run's length and its rotation from the state's heading.
+    dest_starts : ndarray of int
+        Where each run of equal ``dest`` begins in the sorted transitions.
+    dest_of_group : ndarray of int
+        The ``dest`` of each such run.
+    group : ndarray of int, shape (t,)
+        Which run of equal ``dest`` each transition is in.
+    into : ndarray of int, shape (n_states, d)
+        The transitions into each state, padded with ``t`` (a transition from a dummy
+        state ``n_states`` that never has a finite score) to the largest in-degree ``d``.
+    src_order, src_offsets : ndarray of int
+        The transitions grouped by ``src``: ``src_order[src_offsets[s]:src_offsets[s+1]]``.
+    n_states : int
+    """
+
+    arrive: IntArray
+    src: IntArray
+    move: IntArray
+    dest: IntArray
+    hm_m: FloatArray
+    hr_rad: FloatArray
+    dest_starts: IntArray
+    dest_of_group: IntArray
+    group: IntArray
+    into: IntArray
+    src_order: IntArray
+    src_offsets: IntArray
+    n_states: int
+
+    @classmethod
+    def of(cls, hmap: HallwayMap, moves: Moves) -> StateSpace:
+        """Build the state space of ``hmap`` with its straight runs ``moves``."""
+        edges = hmap.hallways
+        n_states = 2 * edges.shape[0]
+        code = {(int(a), int(b)): 2 * h for h, (a, b) in enumerate(edges.tolist())}
+        code.update({(int(b), int(a)): 2 * h + 1 for h, (a, b) in enumerate(edges.tolist())})
+        arrive = np.array([code[c[-2], c[-1]] for c in moves.nodes], dtype=np.int64)
+        head = np.where(
+            np.arange(n_states) % 2 == 0,
+            edges[np.arange(n_states) // 2, 1],
+            edges[np.arange(n_states) // 2, 0],
+        )
+        heading = _state_headings(hmap, n_states)
+        counts = moves.offsets[head + 1] - moves.offsets[head]
+        src = np.repeat(np.arange(n_states, dtype=np.int64), counts)
+        move = _ranges(moves.offsets[head], counts)
+        order = np.argsort(arrive[move], kind="stable")
+        src, move = src[order], move[order]
+        dest = arrive[move]
+        hr = wrap_angle(moves.heading_out_rad[move] - heading[src])
+        starts = np.flatnonzero(np.r_[True, dest[1:] != dest[:-1]])
+        src_order = np.lexsort((move, src))  # by state, then in the order of the moves
+        src_offsets = np.searchsorted(src[src_order], np.arange(n_states + 1))
+        group = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, dest.size]))
+        return cls(
+            arrive,
+            src,
+            move,
+            dest,
+            moves.length_m[move],
+            hr,
+            starts,
+            dest[starts],
+            group,
+            _padded_groups(dest, starts, n_states),
+            src_order,
+            src_offsets.astype(np.int64),
+            n_states,
+        )
+
+
+def _padded_groups(dest: IntArray, starts: IntArray, n_states: int) -> IntArray:
+    """Row ``s``: the transitions into state ``s`` (sorted by dest), padded with ``t``."""
+    sizes = np.diff(np.r_[starts, dest.size])
+    width = int(sizes.max()) if sizes.size else 1
+    into = np.full((n_states, width), dest.size, dtype=np.int64)
+    column = np.arange(dest.size) - np.repeat(starts, sizes)
+    into[dest, column] = np.arange(dest.size)
+    return into
+
+
+def _state_headings(hmap: HallwayMap, n_states: int) -> FloatArray:
+    a = hmap.xy_m[hmap.hallways[:, 0]]
+    b = hmap.xy_m[hmap.hallways[:, 1]]
+    forward = np.arctan2(b[:, 1] - a[:, 1], b[:, 0] - a[:, 0])
+    out = np.empty(n_states)
+    out[0::2], out[1::2] = forward, wrap_angle(forward + np.pi)
+    return out
+
+
+def _ranges(starts: IntArray, counts: IntArray) -> IntArray:
+    """``concatenate([arange(s, s + c) for s, c in zip(starts, counts)])``, vectorised."""
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.repeat(np.cumsum(counts) - counts, counts)
+    return np.asarray(np.repeat(starts, counts) + np.arange(total) - offsets, dtype=np.int64)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class FirstMoves:
+    """The first move's options: run, its ``hM`` and ``hR``, and which start it is from.
+
+    ``hr_rad`` is NaN where the start heading is unknown: the first rotation is free.
+    """
+
+    move: IntArray
+    hm_m: FloatArray
+    hr_rad: FloatArray
+    start: IntArray
+
+
+def first_moves(moves: Moves, starts: Sequence[Start | None]) -> FirstMoves:
+    """The first moves of the given starts; ``None`` is anywhere, with any heading."""
+    parts = []
+    for k, start in enumerate(starts):
+        if start is None:
+            idx = np.arange(len(moves), dtype=np.int64)
+            hm, hr = moves.length_m.copy(), np.full(idx.size, np.nan)
+        else:
+            idx = moves.starting_at(start.node)
+            if start.first_hop is not None:
+                idx = idx[moves.second[idx] == start.first_hop]
+            hm = moves.length_m[idx] - start.offset_m
+            keep = hm > 1e-6
+            idx, hm = idx[keep], hm[keep]
+            hr = wrap_angle(moves.heading_out_rad[idx] - start.heading_rad)
+        parts.append((idx, hm, hr, np.full(idx.size, k, dtype=np.int64)))
+    return FirstMoves(*(np.concatenate([p[i] for p in parts]) for i in range(4)))
