@@ -176,7 +176,7 @@ def test_missing_odometry_and_directory(
     assert main(["snap", str(map_path), str(tmp_path / "nope.csv"), "--start", "00"]) == 2
     assert "odometry file not found" in capsys.readouterr().err
     assert main(["snap", str(map_path), str(tmp_path), "--start", "00"]) == 2
-    assert "got a directory" in capsys.readouterr().err
+    assert "expected a ROS 2 bag folder (with metadata.yaml)" in capsys.readouterr().err
 
 
 def test_debug_shows_the_traceback(grid_files: tuple[Path, Path]) -> None:
@@ -544,3 +544,90 @@ def test_start_auto_localises_the_walk(tmp_path: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert summary["intersections"] == truth["intersections"]
     assert summary["start"]["intersection"] == "R0C0"
+
+
+def test_evaluate_a_real_snap_against_ground_truth(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    root = Path(__file__).resolve().parents[1]
+    data = root / "tests" / "data" / "aces"
+    out = tmp_path / "aces"
+    gt = np.loadtxt(data / "groundtruth.csv", delimiter=",", skiprows=1)
+    pose = f"{gt[0, 1]},{gt[0, 2]},{np.degrees(gt[0, 3])}"
+    assert (
+        main(
+            [
+                "snap",
+                str(root / "examples" / "aces" / "map.json"),
+                str(data / "odometry.csv"),
+                "--start-pose",
+                pose,
+                "--open-end",
+                "--save-as",
+                "tum",
+                "--no-plot",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    tum = (out / "path.tum").read_text().splitlines()
+    assert tum[0].startswith("#")
+    assert len(tum[1].split()) == 8
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "evaluate",
+                str(out / "path.csv"),
+                str(data / "groundtruth.csv"),
+                "--odometry",
+                str(data / "odometry.csv"),
+            ]
+        )
+        == 0
+    )
+    printed = capsys.readouterr().out
+    result = json.loads((out / "evaluation.json").read_text())
+    assert result["snapped"]["within_2m"] > 0.8
+    assert result["dead reckoning"]["within_2m"] < result["snapped"]["within_2m"]
+    assert "snapped: median" in printed
+    assert (out / "evaluation.png").read_bytes()[:4] == b"\x89PNG"
+    # the TUM copy evaluates the same
+    assert (
+        main(
+            [
+                "evaluate",
+                str(out / "path.tum"),
+                str(data / "groundtruth.csv"),
+                "--out",
+                str(tmp_path / "tum"),
+            ]
+        )
+        == 0
+    )
+    again = json.loads((tmp_path / "tum" / "evaluation.json").read_text())
+    assert again["snapped"]["median_m"] == pytest.approx(result["snapped"]["median_m"], abs=0.01)
+
+
+def test_snap_reads_a_carmen_log(tmp_path: Path) -> None:
+    root = Path(__file__).resolve().parents[1]
+    excerpt = root / "tests" / "data" / "aces" / "aces-excerpt.clf.bz2"
+    out = tmp_path / "out"
+    code = main(
+        [
+            "snap",
+            str(root / "examples" / "aces" / "map.json"),
+            str(excerpt),
+            "--format",
+            "carmen",
+            "--start",
+            "A2",
+            "--no-plot",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    assert json.loads((out / "summary.json").read_text())["intersections"][0] == "A2"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import importlib.util
 import json
 import logging
 import sys
@@ -23,11 +24,14 @@ import numpy as np
 from hallsnap import __version__
 from hallsnap.calibrate import Calibrated, Estimate, calibrate
 from hallsnap.errors import HallsnapError
+from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
+from hallsnap.io.formats import OdometryFormat, read_odometry, read_poses
 from hallsnap.io.maps import read_map
-from hallsnap.io.odometry_csv import read_odometry_csv
+from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
+from hallsnap.io.tum import write_path_tum
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
 from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
@@ -122,7 +126,19 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     snap = sub.add_parser("snap", parents=[common], help="snap an odometry log onto a hallway map")
     snap.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
-    snap.add_argument("odometry", type=Path, help="odometry CSV (t,dm,dr or t,x,y,theta)")
+    snap.add_argument(
+        "odometry",
+        type=Path,
+        help="odometry: CSV (t,dm,dr or t,x,y,theta), TUM, CARMEN log, ROS bag",
+    )
+    _add_format_options(snap)
+    snap.add_argument(
+        "--save-as",
+        action="append",
+        choices=["tum"],
+        default=[],
+        help="also write the path as TUM (path.tum, for evo_ape tum ...)",
+    )
     where = snap.add_mutually_exclusive_group(required=True)
     where.add_argument(
         "--start",
@@ -170,6 +186,35 @@ def _parser() -> argparse.ArgumentParser:
         "demo", parents=[common], help="run the whole job on the bundled office floor"
     )
     _add_out(demo, "hallsnap-demo")
+    ev = sub.add_parser(
+        "evaluate", parents=[common], help="compare a snapped path with ground truth"
+    )
+    ev.add_argument("path", type=Path, help="the snapped path (path.csv, or TUM)")
+    ev.add_argument(
+        "groundtruth",
+        type=Path,
+        help="ground truth poses (CSV t,x,y,theta, TUM, CARMEN or a ROS bag)",
+    )
+    ev.add_argument(
+        "--max-error",
+        type=_positive,
+        default=2.0,
+        metavar="M",
+        help="the error that counts as a hit (default 2 m)",
+    )
+    ev.add_argument(
+        "--odometry",
+        type=Path,
+        metavar="FILE",
+        help="also evaluate plain dead reckoning of this log from the same start",
+    )
+    _add_format_options(ev, "odometry-")
+    ev.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="where evaluation.json and evaluation.png go (default: PATH's folder)",
+    )
     noise = sub.add_parser(
         "noise", parents=[common], help="draw the corrections of a finished run (noise.png)"
     )
@@ -177,6 +222,19 @@ def _parser() -> argparse.ArgumentParser:
         "run", type=Path, help="the output folder of hallsnap snap (or its summary.json)"
     )
     return parser
+
+
+def _add_format_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
+    p.add_argument(
+        f"--{prefix}format",
+        choices=[f.value for f in OdometryFormat],
+        help="the odometry file's format (default: told by name and content)",
+    )
+    p.add_argument(
+        f"--{prefix}topic",
+        metavar="TOPIC",
+        help="the nav_msgs/Odometry topic of a ROS bag (default: its only one)",
+    )
 
 
 def _add_out(p: argparse.ArgumentParser, default: str) -> None:
@@ -280,7 +338,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         stream=sys.stderr,
     )
     try:
-        commands = {"snap": _snap, "locate": _locate, "demo": _demo, "noise": _noise}
+        commands = {
+            "snap": _snap,
+            "locate": _locate,
+            "demo": _demo,
+            "noise": _noise,
+            "evaluate": _evaluate,
+        }
         return commands[args.command](args)
     except HallsnapError as err:
         if args.debug:
@@ -320,7 +384,9 @@ def _run(
     args: argparse.Namespace,
 ) -> tuple[PathMatch, Calibrated | None]:
     """Snap the log, and with ``--calibrate`` correct its systematic errors and snap again."""
-    odometry = read_odometry_csv(odometry_path)
+    odometry = read_odometry(
+        odometry_path, format=getattr(args, "format", None), topic=getattr(args, "topic", None)
+    )
     if not np.any(odometry.dm):
         raise HallsnapError(f"{odometry_path}: no forward motion in the log; nothing to snap")
     snapper = functools.partial(
@@ -384,6 +450,8 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             calibrated=calibrated,
             ranked=ranked,
         )
+        if "tum" in args.save_as:
+            write_path_tum(files.path("path.tum"), match.path)
         found = None
         if readings is not None:
             found = write_located(
@@ -400,6 +468,63 @@ def _print_snap(done: _SnapRun, units: str | None) -> None:
     if done.found is not None:
         print(_describe_located(done.hmap, done.found, units))
     print(_wrote(done.files))
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    truth = read_poses(args.groundtruth)
+    path = read_poses(args.path)
+    found = {
+        "snapped": evaluate(
+            path.t, path.x, path.y, truth.t, truth.x, truth.y, max_error_m=args.max_error
+        )
+    }
+    if args.odometry is not None:
+        odometry = read_odometry(
+            args.odometry, format=args.odometry_format, topic=args.odometry_topic
+        )
+        x0, y0, heading = _start_pose(args.path, path)
+        x, y, _ = odometry.dead_reckon(x0, y0, heading)
+        found["dead reckoning"] = evaluate(
+            odometry.t, x, y, truth.t, truth.x, truth.y, max_error_m=args.max_error
+        )
+    out = args.out if args.out is not None else args.path.parent
+    with OutputSet(out) as files:
+        document = {k: v.as_dict() for k, v in found.items()}
+        files.path("evaluation.json").write_text(json.dumps(document, indent=1) + "\n")
+        if _plots_available():
+            from hallsnap import plot_eval
+
+            plot_eval.save_evaluation(files.path("evaluation.png"), found)
+    for name, e in found.items():
+        print(
+            f"{name}: median {e.median_m:.2f} m, 90 % within {e.p90_m:.2f} m; within 2 m "
+            f"{100 * e.within_2m:.0f} %, within 5 m {100 * e.within_5m:.0f} %, within "
+            f"{e.max_error_m:g} m {100 * e.within_max:.0f} %; coverage {100 * e.coverage:.0f} %"
+        )
+    print(_wrote(files))
+    return 0
+
+
+def _plots_available() -> bool:
+    if importlib.util.find_spec("matplotlib") is not None:
+        return True
+    print(
+        "warning: no evaluation.png: it needs matplotlib: pip install 'hallsnap[plot]'",
+        file=sys.stderr,
+    )
+    return False
+
+
+def _start_pose(path_file: Path, path: Poses) -> tuple[float, float, float]:
+    """The start a snap used (its summary.json), else the path's first pose."""
+    summary = path_file.with_name("summary.json")
+    if summary.is_file():
+        try:
+            start = json.loads(summary.read_text(encoding="utf-8"))["start"]
+            return float(start["x"]), float(start["y"]), float(np.radians(start["heading_deg"]))
+        except (ValueError, KeyError, TypeError):
+            pass
+    return float(path.x[0]), float(path.y[0]), float(path.theta[0])
 
 
 def _noise(args: argparse.Namespace) -> int:

@@ -49,7 +49,7 @@ __all__ = [
     "write_snap",
 ]
 
-SNAP_FILES = ("summary.json", "path.csv", "path.geojson", "report.png", "noise.png")
+SNAP_FILES = ("summary.json", "path.csv", "path.geojson", "path.tum", "report.png", "noise.png")
 LOCATE_FILES = ("readings.csv", "readings.geojson", "values.png")
 
 

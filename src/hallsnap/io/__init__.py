@@ -2,6 +2,14 @@
 
 - :mod:`hallsnap.io.maps`: hallway maps as hallsnap JSON or GeoJSON.
 - :mod:`hallsnap.io.odometry_csv`: odometry logs as CSV (``t,dm,dr`` or ``t,x,y,theta``).
+- :mod:`hallsnap.io.carmen`: CARMEN robot logs (``ODOM``, ``ROBOTLASER1``, ``FLASER``),
+  plain or compressed.
+- :mod:`hallsnap.io.tum`: TUM trajectory files (evo's format), read and written.
+- :mod:`hallsnap.io.rosbag`: ``nav_msgs/Odometry`` from ROS 1 and ROS 2 bags (the ``ros``
+  extra).
+- :mod:`hallsnap.io.formats`: any of the above, told by name and content.
+- :mod:`hallsnap.io.poses`: the pose record the log readers return, and the repair of
+  timestamps that jitter backwards.
 - :mod:`hallsnap.io.results`: a snap's ``summary.json``, ``path.csv`` and ``path.geojson``.
 
 Writers never leave a half-written file: they write to a temporary name beside the
@@ -10,17 +18,35 @@ target and rename it when done (:mod:`hallsnap.io.atomic`).
 
 from __future__ import annotations
 
+from hallsnap.io.carmen import CarmenMessage, read_odometry_carmen, read_poses_carmen
+from hallsnap.io.formats import OdometryFormat, detect_format, read_odometry, read_poses
 from hallsnap.io.maps import read_map, write_map_geojson, write_map_json
 from hallsnap.io.odometry_csv import read_odometry_csv, write_odometry_csv
+from hallsnap.io.poses import Poses
 from hallsnap.io.results import read_path_csv, summary_dict, write_path_csv
+from hallsnap.io.rosbag import read_odometry_rosbag, read_poses_rosbag
+from hallsnap.io.tum import read_odometry_tum, read_poses_tum, write_path_tum
 
 __all__ = [
+    "CarmenMessage",
+    "OdometryFormat",
+    "Poses",
+    "detect_format",
     "read_map",
+    "read_odometry",
+    "read_odometry_carmen",
     "read_odometry_csv",
+    "read_odometry_rosbag",
+    "read_odometry_tum",
     "read_path_csv",
+    "read_poses",
+    "read_poses_carmen",
+    "read_poses_rosbag",
+    "read_poses_tum",
     "summary_dict",
     "write_map_geojson",
     "write_map_json",
     "write_odometry_csv",
     "write_path_csv",
+    "write_path_tum",
 ]
