@@ -8,6 +8,8 @@
 - demo_readings.csv: a temperature and humidity sensor carried on that walk, read at 2 Hz,
   with a cold draft by one window (COLD_SPOT) that chills the air within a few metres.
 - demo_truth.json: that walk, and where the draft is.
+- grid8.json and corridors.json: the other bundled maps of the robustness study: a regular
+  8 x 8 grid of 10 m hallways, and two long parallel corridors joined by short cross-halls.
 
 Run from the repository root: python scripts/make_demo.py
 """
@@ -76,7 +78,30 @@ def office_map() -> HallwayMap:
     return HallwayMap.from_records(rows, halls, name="office")
 
 
+def grid_map(n: int = 8, spacing_m: float = 10.0) -> HallwayMap:
+    """A regular n x n grid of hallways: the hardest case for relative measures."""
+    points = [(f"G{r}{c}", spacing_m * c, spacing_m * r) for r in range(n) for c in range(n)]
+    halls = [(f"G{r}{c}", f"G{r}{c + 1}") for r in range(n) for c in range(n - 1)]
+    halls += [(f"G{r}{c}", f"G{r + 1}{c}") for r in range(n - 1) for c in range(n)]
+    return HallwayMap.from_records(points, halls, name="grid8")
+
+
+CROSS_X = [0.0, 6.0, 14.0, 20.0, 28.0, 34.0, 42.0, 48.0, 56.0, 62.0, 70.0, 76.0, 84.0,
+           90.0, 100.0]
+
+
+def corridors_map() -> HallwayMap:
+    """Two long parallel corridors 8 m apart, joined by many short cross-halls."""
+    points = [(f"{side}{k}", x, y) for side, y in (("S", 0.0), ("N", 8.0))
+              for k, x in enumerate(CROSS_X)]
+    halls = [(f"{side}{k}", f"{side}{k + 1}") for side in "SN" for k in range(len(CROSS_X) - 1)]
+    halls += [(f"S{k}", f"N{k}") for k in range(len(CROSS_X))]
+    return HallwayMap.from_records(points, halls, name="corridors")
+
+
 def main() -> None:
+    write_map_json(DATA / "grid8.json", grid_map())
+    write_map_json(DATA / "corridors.json", corridors_map())
     hmap = office_map()
     rng = np.random.default_rng(20131)
     walk = random_walk(hmap, 28, rng=rng, start="R0C0")

@@ -631,3 +631,89 @@ def test_snap_reads_a_carmen_log(tmp_path: Path) -> None:
     )
     assert code == 0
     assert json.loads((out / "summary.json").read_text())["intersections"][0] == "A2"
+
+
+def test_simulate_then_snap_finds_the_walk(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    sim = tmp_path / "sim"
+    assert (
+        main(
+            [
+                "simulate",
+                "office",
+                "--walk-length",
+                "12",
+                "--seed",
+                "5",
+                "--alpha",
+                "0.1",
+                "--beta",
+                "0.2",
+                "--motion-noise",
+                "0.02",
+                "--out",
+                str(sim),
+            ]
+        )
+        == 0
+    )
+    truth = json.loads((sim / "truth.json").read_text())
+    assert len(truth["intersections"]) == 13
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                "snap",
+                "office",
+                str(sim / "odometry.csv"),
+                "--start",
+                truth["start"],
+                "--heading",
+                str(truth["heading_deg"]),
+                "--no-plot",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    found = json.loads((out / "summary.json").read_text())["intersections"]
+    assert found == truth["intersections"]
+
+
+def test_a_small_study_writes_its_tables(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "study"
+    assert (
+        main(
+            [
+                "study",
+                "grid8",
+                "--alpha",
+                "0:0.2:0.2",
+                "--beta",
+                "0:0.4:0.4",
+                "--iterations",
+                "3",
+                "--walk-length",
+                "6",
+                "--workers",
+                "1",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "study.png", "summary.csv"]
+    rows = (out / "results.csv").read_text().splitlines()
+    assert rows[0] == "alpha,beta,iteration,method,success,time_s,consistent_walks"
+    assert len(rows) == 1 + 4 * 3 * 3
+    assert "global (success %)" in capsys.readouterr().out
+
+
+def test_a_bad_range_is_bad_input(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    assert main(["study", "office", "--alpha", "0:x", "--out", str(tmp_path / "s")]) == 2
+    assert "--alpha: expected START:STOP:STEP" in capsys.readouterr().err

@@ -9,17 +9,20 @@ traceback only with ``--debug``.
 from __future__ import annotations
 
 import argparse
+import csv
 import functools
 import importlib.util
 import json
 import logging
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from hallsnap import __version__
 from hallsnap.calibrate import Calibrated, Estimate, calibrate
@@ -28,6 +31,7 @@ from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.formats import OdometryFormat, read_odometry, read_poses
 from hallsnap.io.maps import read_map
+from hallsnap.io.odometry_csv import write_odometry_csv
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
@@ -53,10 +57,23 @@ from hallsnap.search import (
     start_at_node,
     start_at_pose,
 )
+from hallsnap.simulate import OdometryNoise, random_walk, simulate_walk, walk_headings
+from hallsnap.study import CellSummary, Level, method_names, run_study, summarise, value_range
 
 __all__ = ["main"]
 
 DEMO_MISMATCH = 3
+BUNDLED = ("office", "grid8", "corridors")
+NOISE_OPTIONS = (
+    ("motion-scale", 1.0, "logged motion per true metre"),
+    ("turn-scale-left", 1.0, "logged rotation per true radian, left turns"),
+    ("turn-scale-right", 1.0, "logged rotation per true radian, right turns"),
+    ("gyro-bias", 0.0, "rotation added every second, rad/s"),
+    ("motion-noise", 0.0, "per-sample motion noise, a fraction"),
+    ("rotation-noise", 0.0, "per-sample rotation noise, rad"),
+    ("wobble", 0.0, "amplitude of a slow heading sway, rad"),
+    ("stop-probability", 0.0, "chance of a 5 s stop halfway along each hallway"),
+)
 AUTO = "auto"
 
 
@@ -97,6 +114,13 @@ def _count(text: str) -> int:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def _fraction(text: str) -> float:
+    value = _number(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
     return value
@@ -186,6 +210,7 @@ def _parser() -> argparse.ArgumentParser:
         "demo", parents=[common], help="run the whole job on the bundled office floor"
     )
     _add_out(demo, "hallsnap-demo")
+    _add_study_commands(sub, common)
     ev = sub.add_parser(
         "evaluate", parents=[common], help="compare a snapped path with ground truth"
     )
@@ -222,6 +247,70 @@ def _parser() -> argparse.ArgumentParser:
         "run", type=Path, help="the output folder of hallsnap snap (or its summary.json)"
     )
     return parser
+
+
+def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
+    sim = sub.add_parser(
+        "simulate",
+        parents=[common],
+        help="a random walk on a map and the odometry a device would log",
+    )
+    sim.add_argument("map", help="hallway map file, or a bundled one: " + ", ".join(BUNDLED))
+    sim.add_argument(
+        "--walk-length",
+        type=_count,
+        default=20,
+        metavar="N",
+        help="hallways in the walk (default 20)",
+    )
+    sim.add_argument("--seed", type=_count, default=0, metavar="S")
+    sim.add_argument("--start", metavar="NODE", help="first intersection (default: random)")
+    sim.add_argument("--u-turns", action="store_true", help="allow U-turns off dead ends")
+    sim.add_argument("--rate", type=_positive, default=20.0, metavar="HZ")
+    sim.add_argument(
+        "--alpha",
+        type=_fraction,
+        default=0.0,
+        metavar="A",
+        help="the paper's motion noise: each hallway's length x (1 +- A)",
+    )
+    sim.add_argument(
+        "--beta",
+        type=_fraction,
+        default=0.0,
+        metavar="B",
+        help="the paper's rotation noise: each turn +- B rad",
+    )
+    for name, default, text in NOISE_OPTIONS:
+        sim.add_argument(f"--{name}", type=_number, default=default, metavar="X", help=text)
+    _add_out(sim, "hallsnap-sim")
+    study = sub.add_parser(
+        "study",
+        parents=[common],
+        help="success rates of the searches under noise (the paper's Fig. 4)",
+    )
+    study.add_argument("map", help="hallway map file, or a bundled one: " + ", ".join(BUNDLED))
+    study.add_argument(
+        "--alpha",
+        default="0:0.5:0.1",
+        metavar="START:STOP:STEP",
+        help="motion noise values (default 0:0.5:0.1)",
+    )
+    study.add_argument(
+        "--beta",
+        default="0:1:0.2",
+        metavar="START:STOP:STEP",
+        help="rotation noise values, rad (default 0:1:0.2)",
+    )
+    study.add_argument("--iterations", type=_count, default=100, metavar="N")
+    study.add_argument("--methods", default="greedy,beam,global", metavar="M,M,...")
+    study.add_argument("--level", choices=[lv.value for lv in Level], default=Level.SEGMENTS.value)
+    study.add_argument("--walk-length", type=_count, default=20, metavar="N")
+    study.add_argument("--seed", type=_count, default=0, metavar="S")
+    study.add_argument(
+        "--workers", type=_count, default=0, metavar="N", help="processes (default: every core)"
+    )
+    _add_out(study, "hallsnap-study")
 
 
 def _add_format_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
@@ -344,6 +433,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             "demo": _demo,
             "noise": _noise,
             "evaluate": _evaluate,
+            "simulate": _simulate,
+            "study": _study,
         }
         return commands[args.command](args)
     except HallsnapError as err:
@@ -425,7 +516,7 @@ class _SnapRun:
 
 def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
-    hmap = read_map(args.map)
+    hmap = _load_map(args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
@@ -525,6 +616,176 @@ def _start_pose(path_file: Path, path: Poses) -> tuple[float, float, float]:
         except (ValueError, KeyError, TypeError):
             pass
     return float(path.x[0]), float(path.y[0]), float(path.theta[0])
+
+
+def _load_map(text: str | Path) -> HallwayMap:
+    """A map file, or one of the bundled maps by name."""
+    name = str(text)
+    if name in BUNDLED and not Path(name).exists():
+        with resources.as_file(resources.files("hallsnap") / "data" / f"{name}.json") as p:
+            return read_map(p)
+    return read_map(Path(name))
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    hmap = _load_map(args.map)
+    rng = np.random.default_rng(args.seed)
+    walk = random_walk(
+        hmap, max(1, args.walk_length), rng=rng, start=args.start, allow_u_turns=args.u_turns
+    )
+    n = len(walk) - 1
+    noise = OdometryNoise(
+        motion_scale=args.motion_scale,
+        turn_scale_left=args.turn_scale_left,
+        turn_scale_right=args.turn_scale_right,
+        gyro_bias_rad_s=args.gyro_bias,
+        motion_noise=args.motion_noise,
+        rotation_noise_rad=args.rotation_noise,
+        wobble_rad=args.wobble,
+    )
+    simulated = simulate_walk(
+        hmap,
+        walk,
+        rng=rng,
+        noise=noise,
+        rate_hz=args.rate,
+        speed_mps=1.1,
+        speed_variation=0.2,
+        stop_probability=args.stop_probability,
+        motion_errors=rng.uniform(-args.alpha, args.alpha, n),
+        turn_errors_rad=rng.uniform(-args.beta, args.beta, n),
+    )
+    heading = float(np.degrees(walk_headings(hmap, walk)[0]))
+    truth = {
+        "map": hmap.name,
+        "intersections": [hmap.ids[i] for i in walk],
+        "start": hmap.ids[walk[0]],
+        "heading_deg": heading,
+        "seed": args.seed,
+        "rate_hz": args.rate,
+        "alpha": args.alpha,
+        "beta": args.beta,
+        "noise": {k: getattr(noise, k) for k in noise.__dataclass_fields__},
+    }
+    with OutputSet(args.out) as files:
+        write_odometry_csv(files.path("odometry.csv"), simulated.odometry)
+        files.path("truth.json").write_text(json.dumps(truth, indent=1) + "\n")
+    print(
+        f"simulated {n} hallways from {hmap.ids[walk[0]]} (heading {heading:.0f} deg): "
+        f"{len(simulated.odometry)} samples, {simulated.odometry.duration_s:.0f} s"
+    )
+    print(
+        f"snap it with: hallsnap snap {args.map} {args.out / 'odometry.csv'} --start "
+        f"{hmap.ids[walk[0]]} --heading {heading:.6g}"
+    )
+    print(_wrote(files))
+    return 0
+
+
+def _study(args: argparse.Namespace) -> int:
+    hmap = _load_map(args.map)
+    alphas = value_range(args.alpha, "--alpha")
+    betas = value_range(args.beta, "--beta")
+    methods = method_names(args.methods)
+    cells = alphas.size * betas.size
+    bar = _progress(cells, f"study of {hmap.name or args.map}")
+    trials = run_study(
+        hmap,
+        alphas.tolist(),
+        betas.tolist(),
+        max(1, args.iterations),
+        methods,
+        level=Level(args.level),
+        seed=args.seed,
+        walk_length=max(1, args.walk_length),
+        workers=args.workers or None,
+        progress=bar,
+    )
+    summary = summarise(trials)
+    tables = {m: _table(summary, alphas, betas, m, "success_rate") for m in methods}
+    ceiling = _table(summary, alphas, betas, methods[0], "ceiling")
+    with OutputSet(args.out) as files:
+        _write_rows(
+            files.path("results.csv"),
+            ["alpha", "beta", "iteration", "method", "success", "time_s", "consistent_walks"],
+            [
+                [t.alpha, t.beta, t.iteration, t.method, int(t.success), t.time_s, t.consistent]
+                for t in trials
+            ],
+        )
+        _write_rows(
+            files.path("summary.csv"),
+            ["alpha", "beta", "method", "success_rate", "mean_time_s", "ceiling", "trials"],
+            [
+                [c.alpha, c.beta, c.method, c.success_rate, c.mean_time_s, c.ceiling, c.trials]
+                for c in summary
+            ],
+        )
+        if _plots_available():
+            from hallsnap import plot
+
+            plot.save_study(
+                files.path("study.png"),
+                alphas,
+                betas,
+                tables,
+                ceiling,
+                title=f"{hmap.name}: {args.level} level, "
+                f"{args.iterations} walks of {args.walk_length} per cell",
+            )
+    for name, table in [*tables.items(), ("ceiling", ceiling)]:
+        print(_markdown(name, alphas, betas, table))
+    print(_wrote(files))
+    return 0
+
+
+def _progress(total: int, label: str) -> Callable[[int], None]:
+    """A progress bar on stderr (tqdm); the study calls it with the cells done."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="cell", file=sys.stderr, leave=False)
+
+    def update(done: int) -> None:
+        bar.update(done - bar.n)
+        if done >= total:
+            bar.close()
+
+    return update
+
+
+def _table(
+    summary: Sequence[CellSummary],
+    alphas: NDArray[np.float64],
+    betas: NDArray[np.float64],
+    method: str,
+    field: str,
+) -> NDArray[np.float64]:
+    out = np.full((alphas.size, betas.size), np.nan)
+    index_a = {round(float(a), 9): i for i, a in enumerate(alphas)}
+    index_b = {round(float(b), 9): j for j, b in enumerate(betas)}
+    for c in summary:
+        if c.method == method:
+            out[index_a[round(c.alpha, 9)], index_b[round(c.beta, 9)]] = getattr(c, field)
+    return out
+
+
+def _markdown(
+    name: str, alphas: NDArray[np.float64], betas: NDArray[np.float64], table: NDArray[np.float64]
+) -> str:
+    head = f"{name} (success %) | " + " | ".join(f"beta {b:.2g}" for b in betas)
+    rule = "|".join(["---"] + ["---:"] * betas.size)
+    rows = [
+        f"alpha {a:.2g} | " + " | ".join(f"{100 * v:.0f}" for v in row)
+        for a, row in zip(alphas, table, strict=True)
+    ]
+    return "\n".join([head, rule, *rows, ""])
+
+
+def _write_rows(path: Path, header: list[str], rows: list[list[object]]) -> None:
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(header)
+        writer.writerows(rows)
 
 
 def _noise(args: argparse.Namespace) -> int:

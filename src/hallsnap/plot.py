@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "plot_corrections",
+    "plot_heatmap",
     "plot_map",
     "plot_noise",
     "plot_report",
@@ -32,6 +33,7 @@ __all__ = [
     "plot_values",
     "save_noise",
     "save_report",
+    "save_study",
     "save_values_map",
 ]
 
@@ -341,3 +343,75 @@ def save_noise(
     fig.suptitle(title or "corrections each snap needed", fontsize=10)
     FigureCanvasAgg(fig)
     fig.savefig(os.fspath(path), format="png", dpi=110)
+
+
+def plot_heatmap(
+    alphas: NDArray[np.float64],
+    betas: NDArray[np.float64],
+    values: NDArray[np.float64],
+    ax: Axes | None = None,
+    *,
+    title: str,
+    difference: bool = False,
+) -> Axes:
+    """A success-rate table like the paper's Fig. 4(e): motion noise down, rotation across.
+
+    ``values[i, j]`` is the cell of ``alphas[i]`` and ``betas[j]``, in [0, 1] (or in
+    [-1, 1] with ``difference``), and is written in every cell.
+    """
+    ax = ax or _new_axes()
+    cmap, lo = ("RdBu", -1.0) if difference else ("viridis", 0.0)
+    image = ax.imshow(values, origin="lower", cmap=cmap, vmin=lo, vmax=1.0, aspect="auto")
+    ax.set_xticks(range(betas.size), [f"{b:.2g}" for b in betas], fontsize=7)
+    ax.set_yticks(range(alphas.size), [f"{a:.2g}" for a in alphas], fontsize=7)
+    ax.set_xlabel("rotation noise beta (rad)")
+    ax.set_ylabel("motion noise alpha")
+    for (i, j), v in np.ndenumerate(values):
+        ax.text(
+            j,
+            i,
+            f"{100 * v:.0f}",
+            ha="center",
+            va="center",
+            fontsize=6,
+            color="white" if (abs(v) < 0.5) != difference else "black",
+        )
+    ax.set_title(title, fontsize=9)
+    ax.figure.colorbar(image, ax=ax, shrink=0.8)
+    return ax
+
+
+def save_study(
+    path: str | os.PathLike[str],
+    alphas: NDArray[np.float64],
+    betas: NDArray[np.float64],
+    tables: dict[str, NDArray[np.float64]],
+    ceiling: NDArray[np.float64],
+    *,
+    title: str = "",
+) -> None:
+    """Every method's success table, the ceiling, and each method against the first."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as err:
+        raise MissingExtraError(
+            "the study's heatmaps need matplotlib: pip install 'hallsnap[plot]'"
+        ) from err
+    names = list(tables)
+    panels = [(f"{m} (success %)", tables[m], False) for m in names]
+    panels.append(("identifiability ceiling (%)", ceiling, False))
+    panels += [
+        (f"{m} - {names[0]} (points)", tables[m] - tables[names[0]], True) for m in names[1:]
+    ]
+    columns = min(3, len(panels))
+    rows = -(-len(panels) // columns)
+    fig = Figure(figsize=(4.2 * columns, 3.4 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, columns)).ravel()
+    for ax, (label, values, diff) in zip(axes, panels, strict=False):
+        plot_heatmap(alphas, betas, values, ax, title=label, difference=diff)
+    for ax in axes[len(panels) :]:
+        ax.set_visible(False)
+    fig.suptitle(title, fontsize=10)
+    FigureCanvasAgg(fig)
+    fig.savefig(os.fspath(path), format="png", dpi=100)

@@ -156,6 +156,8 @@ def simulate_walk(
     stop_probability: float = 0.0,
     stop_s: float = 5.0,
     start_heading_rad: float | None = None,
+    motion_errors: NDArray[np.float64] | None = None,
+    turn_errors_rad: NDArray[np.float64] | None = None,
 ) -> SimulatedWalk:
     """A device following ``walk``: the odometry it logs, and the truth.
 
@@ -176,6 +178,10 @@ def simulate_walk(
         Chance of stopping for ``stop_s`` seconds halfway along each hallway.
     start_heading_rad : float, optional
         Heading before the first hallway (default: along it, so no first turn).
+    motion_errors, turn_errors_rad : ndarray, shape (hallways,), optional
+        The paper's per-segment errors on top of the sensor's (section 5.1): hallway
+        ``k`` is logged ``1 + motion_errors[k]`` times its length, and the turn into it
+        (where there is one) ``turn_errors_rad[k]`` off.
 
     Returns
     -------
@@ -187,22 +193,30 @@ def simulate_walk(
     lengths = np.hypot(*np.diff(hmap.xy_m[nodes], axis=0).T)
     previous = headings[0] if start_heading_rad is None else start_heading_rad
     turns = wrap_angle(headings - np.concatenate([[previous], headings[:-1]]))
+    eta = np.zeros(lengths.size) if motion_errors is None else np.asarray(motion_errors)
+    eps = np.zeros(lengths.size) if turn_errors_rad is None else np.asarray(turn_errors_rad)
     dt = 1.0 / rate_hz
-    pieces: list[tuple[FloatArray, FloatArray]] = [(np.zeros(1), np.zeros(1))]
-    for turn, length in zip(turns.tolist(), lengths.tolist(), strict=True):
+    pieces: list[tuple[FloatArray, FloatArray, float, float]] = [
+        (np.zeros(1), np.zeros(1), 1.0, 0.0)
+    ]
+    for k, (turn, length) in enumerate(zip(turns.tolist(), lengths.tolist(), strict=True)):
         if abs(turn) > 1e-9:
             steps = max(1, int(np.ceil(abs(turn) / (turn_rate_rad_s * dt))))
-            pieces.append((np.zeros(steps), np.full(steps, turn / steps)))
+            pieces.append((np.zeros(steps), np.full(steps, turn / steps), 1.0, eps[k] / steps))
         speed = speed_mps * (1 + speed_variation * rng.uniform(-1, 1))
-        pieces.extend(
-            _straight(length, speed * dt, rng.random() < stop_probability, round(stop_s * rate_hz))
+        legs = _straight(
+            length, speed * dt, rng.random() < stop_probability, round(stop_s * rate_hz)
         )
+        pieces.extend((m, r, 1.0 + eta[k], 0.0) for m, r in legs)
     dm = np.concatenate([p[0] for p in pieces])
     dr = np.concatenate([p[1] for p in pieces])
     t = np.arange(dm.size, dtype=np.float64) * dt
     truth = Odometry(t, dm, dr)
     start = hmap.xy_m[nodes[0]]
-    logged = _add_noise(t, dm, dr, noise or OdometryNoise(), rng)
+    # what the paper's per-segment errors make of it, before the sensor adds its own
+    dm_seen = np.concatenate([p[0] * p[2] for p in pieces])
+    dr_seen = np.concatenate([p[1] + np.where(p[1] != 0, p[3], 0.0) for p in pieces])
+    logged = _add_noise(t, dm_seen, dr_seen, noise or OdometryNoise(), rng)
     return SimulatedWalk(logged, truth, float(start[0]), float(start[1]), float(previous))
 
 
