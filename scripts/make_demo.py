@@ -86,14 +86,14 @@ def grid_map(n: int = 8, spacing_m: float = 10.0) -> HallwayMap:
     return HallwayMap.from_records(points, halls, name="grid8")
 
 
-CROSS_X = [0.0, 6.0, 14.0, 20.0, 28.0, 34.0, 42.0, 48.0, 56.0, 62.0, 70.0, 76.0, 84.0,
-           90.0, 100.0]
+CROSS_X = [0.0, 6.0, 14.0, 20.0, 28.0, 34.0, 42.0, 48.0, 56.0, 62.0, 70.0, 76.0, 84.0, 90.0, 100.0]
 
 
 def corridors_map() -> HallwayMap:
     """Two long parallel corridors 8 m apart, joined by many short cross-halls."""
-    points = [(f"{side}{k}", x, y) for side, y in (("S", 0.0), ("N", 8.0))
-              for k, x in enumerate(CROSS_X)]
+    points = [
+        (f"{side}{k}", x, y) for side, y in (("S", 0.0), ("N", 8.0)) for k, x in enumerate(CROSS_X)
+    ]
     halls = [(f"{side}{k}", f"{side}{k + 1}") for side in "SN" for k in range(len(CROSS_X) - 1)]
     halls += [(f"S{k}", f"N{k}") for k in range(len(CROSS_X))]
     return HallwayMap.from_records(points, halls, name="corridors")
