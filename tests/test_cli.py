@@ -37,7 +37,7 @@ def test_snap_writes_every_output(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["intersections"] == ["00", "01", "02", "12", "11"]
     assert summary["method"] == "global"
-    assert summary["metric"] == "relative"
+    assert summary["metric"] == "gaussian"
     assert [s["from"] for s in summary["segments"]] == ["00", "02", "12"]
     assert set(summary["segments"][0]) >= {
         "index",

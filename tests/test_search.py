@@ -52,15 +52,22 @@ def test_noise_free_odometry_recovers_the_walk(
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 10_000), st.floats(0.0, 0.3), st.floats(0.0, 0.9))
-def test_scores_are_ordered_global_beam_greedy(seed: int, motion: float, rotation: float) -> None:
+@given(
+    st.integers(0, 10_000),
+    st.floats(0.0, 0.3),
+    st.floats(0.0, 0.9),
+    st.sampled_from(["relative", "gaussian"]),
+)
+def test_scores_are_ordered_global_beam_greedy(
+    seed: int, motion: float, rotation: float, metric: str
+) -> None:
     hmap = toy_map("grid")
     rng = np.random.default_rng(seed)
     walk = random_walk(hmap, 8, rng=rng, start="00", allow_u_turns=True)
     segs = segments_of_walk(hmap, walk, rng, motion, rotation)
     first = float(walk_headings(hmap, walk)[0])
     starts = start_at_node(hmap, "00", first)
-    results = {m: snap(hmap, segs, starts, method=m) for m in METHODS}
+    results = {m: snap(hmap, segs, starts, method=m, metric=metric) for m in METHODS}
     assert results["global"].score <= results["beam"].score + 1e-9
     assert results["beam"].score <= results["greedy"].score + 1e-9
     for r in results.values():
@@ -77,7 +84,7 @@ def test_beam_of_width_one_is_greedy(seed: int, motion: float, rotation: float) 
     segs = segments_of_walk(hmap, walk, rng, motion, rotation)
     starts = start_at_node(hmap, "11", float(walk_headings(hmap, walk)[0]))
     greedy = snap(hmap, segs, starts, method="greedy")
-    one = snap(hmap, segs, starts, method="beam", beam_width=1)
+    one = snap(hmap, segs, starts, method="beam", beam_width=1, metric="relative")
     assert one.intersections == greedy.intersections
     assert one.score == pytest.approx(greedy.score)
 
@@ -96,7 +103,7 @@ def test_global_recovers_where_greedy_goes_wrong() -> None:
     ]
     starts = start_at_node(hmap, "A", 0.0)
     greedy = snap(hmap, segs, starts, method="greedy")
-    best = snap(hmap, segs, starts, method="global")
+    best = snap(hmap, segs, starts, method="global", metric="relative")
     assert best.score <= greedy.score
     assert [hmap.ids[i] for i in best.intersections] == ["A", "B", "D", "E"]
 

@@ -372,7 +372,11 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         help="also list the N best distinct paths with a confidence in summary.json",
     )
     p.add_argument(
-        "--metric", choices=[m.value for m in MetricName], default=MetricName.RELATIVE.value
+        "--metric",
+        choices=[m.value for m in MetricName],
+        default=None,
+        help="relative: the paper's similarity (default for greedy); gaussian: "
+        "squared errors, the default for beam and global; distance",
     )
     p.add_argument(
         "--straight-tolerance",

@@ -23,7 +23,7 @@ import numpy as np
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
-from hallsnap.search import Method, Metric, MetricName, SnapResult, Start, snap
+from hallsnap.search import Method, Metric, SnapResult, Start, snap
 from hallsnap.segment import Segment, segment_turns
 
 __all__ = ["PathMatch", "merge_length_m", "snap_odometry", "turn_threshold_rad"]
@@ -90,7 +90,7 @@ def snap_odometry(
     starts: Sequence[Start] | None,
     *,
     method: str | Method = Method.GLOBAL,
-    metric: str | Metric = MetricName.RELATIVE,
+    metric: str | Metric | None = None,
     straight_tolerance_deg: float = 10.0,
     window_s: float = 1.5,
     min_turn_rad: float | None = None,

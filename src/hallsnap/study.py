@@ -43,7 +43,7 @@ from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.pipeline import merge_length_m, turn_threshold_rad
-from hallsnap.search import Method, Start, longest_run_m, snap, start_at_node
+from hallsnap.search import Method, MetricName, Start, longest_run_m, snap, start_at_node
 from hallsnap.search.states import StateSpace, first_moves
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.simulate import OdometryNoise, random_walk, simulate_walk, walk_headings
@@ -207,23 +207,35 @@ def run_cell(
             hmap, segments, walk[0], heading, alpha + margin[0], beta + margin[1]
         )
         starts = start_at_node(hmap, hmap.ids[walk[0]], heading)
-        for method in methods:
+        for label in methods:
+            method, _, metric = label.partition(":")
             t0 = time.perf_counter()
             try:
-                found = snap(hmap, segments, starts, method=method).intersections
+                found = snap(
+                    hmap, segments, starts, method=method, metric=metric or "relative"
+                ).intersections
             except SnapError:
                 found = ()
             elapsed = time.perf_counter() - t0
-            yield Trial(alpha, beta, i, method, list(found) == list(walk), elapsed, count)
+            yield Trial(alpha, beta, i, label, list(found) == list(walk), elapsed, count)
 
 
 def method_names(text: str) -> list[str]:
-    """``"greedy,beam,global"`` as a checked list."""
+    """``"greedy,beam,global:gaussian"`` as a checked list: methods, each with a metric.
+
+    A method alone uses the paper's relative metric.
+    """
     names = [m.strip() for m in text.split(",") if m.strip()]
     known = {m.value for m in Method}
+    metrics = {m.value for m in MetricName}
     for name in names:
-        if name not in known:
+        method, _, metric = name.partition(":")
+        if method not in known:
             raise SnapError(f"methods: expected some of {', '.join(sorted(known))}, got {name!r}")
+        if metric and metric not in metrics:
+            raise SnapError(
+                f"methods: {name!r}: expected a metric of {', '.join(sorted(metrics))}"
+            )
     return names
 
 

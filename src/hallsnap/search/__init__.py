@@ -48,6 +48,7 @@ __all__ = [
     "SnappedSegment",
     "Start",
     "alternatives",
+    "default_metric",
     "every_start",
     "relative_similarity",
     "sampled_distance",
@@ -71,7 +72,7 @@ def snap(
     starts: Sequence[Start] | None,
     *,
     method: str | Method = Method.GLOBAL,
-    metric: str | Metric = MetricName.RELATIVE,
+    metric: str | Metric | None = None,
     straight_tolerance_deg: float = 10.0,
     open_end: bool = False,
     beam_width: int = 5,
@@ -93,8 +94,11 @@ def snap(
         among them, so it never scores worse); ``"global"``: the path of lowest total cost
         over all walks of the map, exactly (dynamic programming).
     metric : str or callable, keyword-only
-        ``"relative"`` (the paper's similarity), ``"distance"``, or a function
-        ``metric(dM, dR, hM, hR) -> cost``.
+        ``"relative"`` (the paper's similarity), ``"gaussian"`` (squared errors: the
+        negative log-likelihood), ``"distance"``, or a function
+        ``metric(dM, dR, hM, hR) -> cost``.  By default the paper's for greedy, so that it
+        reproduces the paper, and gaussian for beam and global, where it is the more
+        accurate (see ``benchmarks/README.md``).
     straight_tolerance_deg : float, keyword-only
         Largest bend still passed straight through (see :meth:`HallwayMap.moves`).
     open_end : bool, keyword-only
@@ -112,7 +116,7 @@ def snap(
     if starts is not None and not starts:
         raise SnapError("starts: expected at least one start, got none")
     method_name = _method_name(method)
-    metric_name, metric_fn = resolve_metric(metric)
+    metric_name, metric_fn = resolve_metric(default_metric(method_name, metric))
     moves = hmap.moves(
         straight_tolerance_deg=straight_tolerance_deg, max_length_m=longest_run_m(segments)
     )
@@ -132,7 +136,7 @@ def alternatives(
     starts: Sequence[Start] | None,
     n: int,
     *,
-    metric: str | Metric = MetricName.RELATIVE,
+    metric: str | Metric | None = None,
     straight_tolerance_deg: float = 10.0,
     open_end: bool = False,
     beam_width: int | None = None,
@@ -146,7 +150,7 @@ def alternatives(
         raise SnapError(f"alternatives: expected at least 1, got {n}")
     if not segments:
         raise SnapError("segments: expected at least one segment, got none")
-    _, metric_fn = resolve_metric(metric)
+    _, metric_fn = resolve_metric(default_metric(Method.GLOBAL.value, metric))
     moves = hmap.moves(
         straight_tolerance_deg=straight_tolerance_deg, max_length_m=longest_run_m(segments)
     )
@@ -157,6 +161,14 @@ def alternatives(
 
 
 RUN_CAP = 3.0
+
+
+def default_metric(method: str, metric: str | Metric | None) -> str | Metric:
+    """The metric to use: the one given, else the paper's for greedy, gaussian otherwise."""
+    if metric is not None:
+        return metric
+    greedy = method == Method.GREEDY.value
+    return MetricName.RELATIVE.value if greedy else MetricName.GAUSSIAN.value
 
 
 def longest_run_m(segments: Sequence[Segment]) -> float:

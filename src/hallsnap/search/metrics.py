@@ -40,6 +40,7 @@ __all__ = [
     "METRICS",
     "Metric",
     "MetricName",
+    "gaussian_cost",
     "relative_similarity",
     "resolve_metric",
     "sampled_distance",
@@ -84,16 +85,39 @@ def sampled_distance(
     return np.asarray(np.where(used, dist, 0.0).sum(axis=-1), dtype=np.float64)
 
 
+MOTION_SIGMA = 0.15
+ROTATION_SIGMA_RAD = 0.35
+
+
+def gaussian_cost(
+    dm_m: ArrayLike, dr_rad: ArrayLike, hm_m: ArrayLike, hr_rad: ArrayLike
+) -> NDArray[np.float64]:
+    """Half the squared motion and rotation errors in units of their spreads (15 %, 0.35 rad).
+
+    The negative log-likelihood of Gaussian corrections (less a constant), so that a path's
+    total is its negative log-likelihood and the global optimum is the most likely walk.
+    Unlike the paper's similarity, which grows linearly, one large correction costs more
+    than several small ones: a wrong turn that fits its own segment a little better but
+    forces large corrections later loses.
+    """
+    dm, dr, hm, hr = (np.asarray(v, dtype=np.float64) for v in (dm_m, dr_rad, hm_m, hr_rad))
+    motion = (dm - hm) / (hm * MOTION_SIGMA)
+    rotation = wrap_angle(dr - hr) / ROTATION_SIGMA_RAD
+    return np.asarray(0.5 * (motion**2 + rotation**2), dtype=np.float64)
+
+
 class MetricName(str, Enum):
     """The built-in metrics, by the names the CLI uses."""
 
     RELATIVE = "relative"
     DISTANCE = "distance"
+    GAUSSIAN = "gaussian"
 
 
 METRICS: dict[str, Metric] = {
     MetricName.RELATIVE.value: relative_similarity,
     MetricName.DISTANCE.value: sampled_distance,
+    MetricName.GAUSSIAN.value: gaussian_cost,
 }
 
 
