@@ -50,6 +50,25 @@ def _new_axes() -> Axes:
     return plt.subplots()[1]
 
 
+def _new_figure(what: str, figsize: tuple[float, float]) -> Any:
+    """A Figure with constrained layout, made without pyplot (nothing global changes).
+
+    Without matplotlib, a clear error that ``what`` needs the ``plot`` extra.
+    """
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as err:
+        raise MissingExtraError(f"{what} needs matplotlib: pip install 'hallsnap[plot]'") from err
+    return Figure(figsize=figsize, layout="constrained")
+
+
+def _save(fig: Any, path: str | os.PathLike[str], *, dpi: int) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    fig.savefig(os.fspath(path), format="png", dpi=dpi)
+
+
 def _lines(segments: NDArray[np.float64], **style: Any) -> Any:
     """A LineCollection of ``segments``, shape (n, 2, 2): one artist for any number of lines."""
     from matplotlib.collections import LineCollection
@@ -179,19 +198,11 @@ def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> A
 
 def save_report(path: str | os.PathLike[str], hmap: HallwayMap, match: PathMatch) -> None:
     """Write the report picture (PNG) to ``path``, without touching pyplot's state."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as err:
-        raise MissingExtraError(
-            "report.png needs matplotlib: pip install 'hallsnap[plot]'"
-        ) from err
-    fig = Figure(figsize=(8, 9), layout="constrained")
+    fig = _new_figure("report.png", figsize=(8, 9))
     top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
     plot_report(hmap, match, top)
     plot_corrections(match, bottom)
-    FigureCanvasAgg(fig)
-    fig.savefig(os.fspath(path), format="png", dpi=110)
+    _save(fig, path, dpi=110)
 
 
 def plot_values(
@@ -251,17 +262,9 @@ def save_values_map(
     label: str = "value",
 ) -> None:
     """Write :func:`plot_values` as a PNG to ``path``, without touching pyplot's state."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as err:
-        raise MissingExtraError(
-            "the values map needs matplotlib: pip install 'hallsnap[plot]'"
-        ) from err
-    fig = Figure(figsize=(9, 7), layout="constrained")
+    fig = _new_figure("the values map", figsize=(9, 7))
     plot_values(hmap, located, values, fig.subplots(), label=label)
-    FigureCanvasAgg(fig)
-    fig.savefig(os.fspath(path), format="png", dpi=110)
+    _save(fig, path, dpi=110)
 
 
 def plot_noise(
@@ -320,14 +323,7 @@ def save_noise(
     title: str = "",
 ) -> None:
     """Write the corrections picture (motion above, rotation below) as a PNG."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as err:
-        raise MissingExtraError(
-            "the noise picture needs matplotlib: pip install 'hallsnap[plot]'"
-        ) from err
-    fig = Figure(figsize=(9, 6), layout="constrained")
+    fig = _new_figure("the noise picture", figsize=(9, 6))
     grid = fig.subplots(2, 2, width_ratios=[3, 1])
     plot_noise(
         t_s, 100 * motion_error, doubtful, (grid[0, 0], grid[0, 1]), label="motion error (%)"
@@ -341,8 +337,7 @@ def save_noise(
     )
     grid[1, 0].set_xlabel("segment start (s)")
     fig.suptitle(title or "corrections each snap needed", fontsize=10)
-    FigureCanvasAgg(fig)
-    fig.savefig(os.fspath(path), format="png", dpi=110)
+    _save(fig, path, dpi=110)
 
 
 def plot_heatmap(
@@ -391,13 +386,6 @@ def save_study(
     title: str = "",
 ) -> None:
     """Every method's success table, the ceiling, and each method against the first."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as err:
-        raise MissingExtraError(
-            "the study's heatmaps need matplotlib: pip install 'hallsnap[plot]'"
-        ) from err
     names = list(tables)
     panels = [(f"{m} (success %)", tables[m], False) for m in names]
     panels.append(("identifiability ceiling (%)", ceiling, False))
@@ -406,12 +394,11 @@ def save_study(
     ]
     columns = min(3, len(panels))
     rows = -(-len(panels) // columns)
-    fig = Figure(figsize=(4.2 * columns, 3.4 * rows), layout="constrained")
+    fig = _new_figure("the study's heatmaps", figsize=(4.2 * columns, 3.4 * rows))
     axes = np.atleast_1d(fig.subplots(rows, columns)).ravel()
     for ax, (label, values, diff) in zip(axes, panels, strict=False):
         plot_heatmap(alphas, betas, values, ax, title=label, difference=diff)
     for ax in axes[len(panels) :]:
         ax.set_visible(False)
     fig.suptitle(title, fontsize=10)
-    FigureCanvasAgg(fig)
-    fig.savefig(os.fspath(path), format="png", dpi=100)
+    _save(fig, path, dpi=100)
