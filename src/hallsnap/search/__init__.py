@@ -150,14 +150,18 @@ def alternatives(
         raise SnapError(f"alternatives: expected at least 1, got {n}")
     if not segments:
         raise SnapError("segments: expected at least one segment, got none")
-    _, metric_fn = resolve_metric(default_metric(Method.GLOBAL.value, metric))
+    metric_name, metric_fn = resolve_metric(default_metric(Method.GLOBAL.value, metric))
     moves = hmap.moves(
         straight_tolerance_deg=straight_tolerance_deg, max_length_m=longest_run_m(segments)
     )
     problem = SnapProblem(hmap, moves, segments, metric_fn, open_end)
     width = beam_width or max(20, 4 * n)
     found = [problem.result(starts, *p) for p in problem.paths(starts, width)]
-    return rank([problem.optimum(starts), *found], n)
+    return rank(
+        [problem.optimum(starts), *found],
+        n,
+        log_likelihood=metric_name == MetricName.GAUSSIAN.value,
+    )
 
 
 RUN_CAP = 3.0

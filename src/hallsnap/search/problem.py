@@ -138,23 +138,28 @@ class Ranked:
     confidence: float
 
 
-def rank(found: list[Found], n: int) -> list[Ranked]:
+def rank(found: list[Found], n: int, *, log_likelihood: bool) -> list[Ranked]:
     """The ``n`` best distinct paths of ``found``, each with a confidence.
 
-    The confidence treats every segment's cost as a Gaussian deviation whose variance is
-    the best path's mean squared cost (at least ``0.05**2``): path ``i`` has likelihood
-    ``exp(-sum(c_i**2) / (2 s**2))``, normalised over the listed paths.  It is therefore
-    the probability of each among the listed ones; paths not listed get none, which makes
-    it optimistic when ``n`` is small and the map is ambiguous.
+    With ``log_likelihood`` (a cost that is a negative log-likelihood, as ``"gaussian"``
+    is), path ``i``'s likelihood is ``exp(-score_i)``.  Otherwise each segment's cost is
+    taken as a Gaussian deviation whose variance is the best path's mean squared cost (at
+    least ``0.05**2``): ``exp(-sum(c_i**2) / (2 s**2))``.  Either way the likelihoods are
+    normalised over the listed paths, so the confidence is the probability of each among
+    them; paths not listed get none, which makes it optimistic when ``n`` is small and the
+    map is ambiguous.
     """
     unique: dict[tuple[int, ...], Found] = {}
     for f in sorted(found, key=lambda f: f[2]):
         key = tuple(x for s in f[1] for x in s.nodes[1:])
         unique.setdefault((f[0].node, *key), f)
     best = list(unique.values())[:n]
-    squares = np.array([sum(s.cost**2 for s in f[1]) for f in best])
-    variance = max(squares[0] / len(best[0][1]), MIN_SPREAD**2)
-    energy = (squares - squares[0]) / (2 * variance)
+    if log_likelihood:
+        energy = np.array([f[2] for f in best]) - best[0][2]
+    else:
+        squares = np.array([sum(s.cost**2 for s in f[1]) for f in best])
+        variance = max(squares[0] / len(best[0][1]), MIN_SPREAD**2)
+        energy = (squares - squares[0]) / (2 * variance)
     weight = np.exp(-energy)
     return [
         Ranked(f[0], f[1], f[2], float(w / weight.sum()))
