@@ -717,3 +717,37 @@ def test_a_small_study_writes_its_tables(
 def test_a_bad_range_is_bad_input(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert main(["study", "office", "--alpha", "0:x", "--out", str(tmp_path / "s")]) == 2
     assert "--alpha: expected START:STOP:STEP" in capsys.readouterr().err
+
+
+def test_map_commands_run_from_the_main_command_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    root = Path(__file__).resolve().parents[1]
+    grid = root / "examples" / "aces" / "aces_map.yaml"
+    points = tmp_path / "points.geojson"
+    assert main(["map", "propose", "--grid", str(grid), "-o", str(points)]) == 0
+    assert json.loads(points.read_text())["features"]
+    built = tmp_path / "built.json"
+    assert (
+        main(["map", "build", "--grid", str(grid), "--points", str(points), "-o", str(built)]) == 0
+    )
+    assert main(["map", "check", str(root / "examples" / "aces" / "map.json")]) == 0
+    picture = tmp_path / "map.png"
+    assert main(["map", "show", str(built), "--grid", str(grid), "-o", str(picture)]) == 0
+    assert picture.read_bytes()[:4] == b"\x89PNG"
+    assert (
+        main(
+            [
+                "map",
+                "build",
+                "--grid",
+                str(tmp_path / "none.yaml"),
+                "--points",
+                str(points),
+                "-o",
+                str(built),
+            ]
+        )
+        == 2
+    )
+    assert "map YAML file not found" in capsys.readouterr().err

@@ -38,6 +38,7 @@ from hallsnap.io.results import read_path
 from hallsnap.io.tum import write_path_tum
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
+from hallsnap.map_cli import add_map_commands, run_map
 from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
 from hallsnap.outputs import (
     LOCATE_FILES,
@@ -211,6 +212,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_out(demo, "hallsnap-demo")
     _add_study_commands(sub, common)
+    add_map_commands(sub, common)
     ev = sub.add_parser(
         "evaluate", parents=[common], help="compare a snapped path with ground truth"
     )
@@ -439,6 +441,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "evaluate": _evaluate,
             "simulate": _simulate,
             "study": _study,
+            "map": run_map,
         }
         return commands[args.command](args)
     except HallsnapError as err:

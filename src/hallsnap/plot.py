@@ -23,14 +23,18 @@ from hallsnap.pipeline import PathMatch
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
+    from hallsnap.floorplan.occupancy import OccupancyGrid
+
 __all__ = [
     "plot_corrections",
+    "plot_floorplan",
     "plot_heatmap",
     "plot_map",
     "plot_noise",
     "plot_report",
     "plot_trajectory",
     "plot_values",
+    "save_map_picture",
     "save_noise",
     "save_report",
     "save_study",
@@ -402,3 +406,33 @@ def save_study(
         ax.set_visible(False)
     fig.suptitle(title, fontsize=10)
     _save(fig, path, dpi=100)
+
+
+def plot_floorplan(grid: OccupancyGrid, ax: Axes | None = None) -> Axes:
+    """Draw an occupancy grid: free white, occupied black, unknown grey, in the map frame."""
+    from matplotlib.transforms import Affine2D
+
+    ax = ax or _new_axes()
+    img = np.full(grid.shape, 0.75)
+    img[grid.free] = 1.0
+    img[grid.occupied] = 0.0
+    x0, y0, yaw = grid.origin
+    rows, cols = grid.shape
+    extent = (x0, x0 + cols * grid.resolution_m, y0, y0 + rows * grid.resolution_m)
+    shown = ax.imshow(img, cmap="gray", vmin=0, vmax=1, extent=extent, zorder=0)
+    shown.set_transform(Affine2D().rotate_around(x0, y0, yaw) + ax.transData)
+    return ax
+
+
+def save_map_picture(
+    path: str | os.PathLike[str], hmap: HallwayMap, grid: OccupancyGrid | None = None
+) -> None:
+    """Write a PNG of the hallways and their ids, over the floor plan if one is given."""
+    fig = _new_figure("the map picture", figsize=(8, 8))
+    ax = fig.add_subplot()
+    if grid is not None:
+        plot_floorplan(grid, ax)
+    plot_map(hmap, ax)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    _save(fig, path, dpi=110)

@@ -1,0 +1,325 @@
+"""Occupancy grids in the ROS ``map_server`` format: a YAML file beside a PGM or PNG image.
+
+The YAML holds ``image`` (relative to the YAML file), ``resolution`` (metres per cell),
+``origin`` (``[x, y, yaw]``: the pose of the lower-left pixel in the map frame),
+``negate``, ``occupied_thresh``, ``free_thresh`` and optionally ``mode`` (``trinary``,
+the default; ``scale``; ``raw``).  As ROS documents it, a pixel value ``v`` (0-255, the
+mean of the channels) becomes ``p = (255 - v) / 255`` (``v / 255`` if ``negate``); a cell
+is occupied when ``p > occupied_thresh``, free when ``p < free_thresh`` and unknown
+otherwise.  In ``raw`` mode the value is the occupancy in percent (0-100; 255 and other
+values are unknown) and is thresholded the same way.  ``scale`` differs from ``trinary``
+only in the values ROS publishes between the thresholds, which hallsnap does not use.
+
+The file is parsed by a small reader for the flat ``key: value`` YAML that
+``map_server`` writes (numbers, strings, one-line ``[a, b, c]`` lists and ``#``
+comments); no YAML library is needed.
+
+Examples
+--------
+>>> import numpy as np
+>>> grid = OccupancyGrid(np.zeros((2, 3), bool), np.ones((2, 3), bool), 0.5, (1.0, 2.0, 0.0))
+>>> grid.pixel_to_world(np.array([1]), np.array([0])).tolist()
+[[1.25, 2.25]]
+>>> [a.tolist() for a in grid.world_to_pixel(np.array([[1.25, 2.25]]))]
+[[1], [0]]
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.errors import InputFileError, MissingExtraError
+from hallsnap.floorplan.errors import FloorPlanError
+from hallsnap.io.atomic import check_readable, open_atomic, write_atomic
+
+__all__ = ["OccupancyGrid", "read_occupancy", "write_occupancy"]
+
+BoolArray = NDArray[np.bool_]
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+MODES = ("trinary", "scale", "raw")
+REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class OccupancyGrid:
+    """A grid of occupied, free and unknown cells with its place in the map frame.
+
+    Row 0 is the top row of the image (the largest y), as in the PGM; column 0 is the
+    left (the smallest x).
+
+    Parameters
+    ----------
+    occupied, free : ndarray of bool, shape (rows, cols)
+        Occupied and free cells; cells that are neither are unknown.
+    resolution_m : float
+        Side of a cell in metres.
+    origin : tuple of float
+        ``(x_m, y_m, yaw_rad)``: the pose of the lower-left corner of the lower-left cell.
+    """
+
+    occupied: BoolArray
+    free: BoolArray
+    resolution_m: float
+    origin: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        occ = np.array(self.occupied, dtype=bool)
+        free = np.array(self.free, dtype=bool) & ~occ
+        if occ.ndim != 2 or occ.shape != free.shape or occ.size == 0:
+            raise FloorPlanError(
+                f"occupancy grid: expected two equal, non-empty 2-D masks, "
+                f"got shapes {occ.shape} and {free.shape}"
+            )
+        if not (math.isfinite(self.resolution_m) and self.resolution_m > 0):
+            raise FloorPlanError(
+                f"resolution: expected a positive number, got {self.resolution_m}"
+            )
+        occ.setflags(write=False)
+        free.setflags(write=False)
+        object.__setattr__(self, "occupied", occ)
+        object.__setattr__(self, "free", free)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)``."""
+        return (int(self.occupied.shape[0]), int(self.occupied.shape[1]))
+
+    @property
+    def blocked(self) -> BoolArray:
+        """Cells a line of sight may not cross: occupied or unknown."""
+        return ~self.free
+
+    def pixel_to_world(self, rows: IntArray, cols: IntArray) -> FloatArray:
+        """Centres of cells ``(rows[k], cols[k])`` in the map frame, shape (k, 2)."""
+        u = (np.asarray(cols, dtype=np.float64) + 0.5) * self.resolution_m
+        v = (self.shape[0] - np.asarray(rows, dtype=np.float64) - 0.5) * self.resolution_m
+        x0, y0, yaw = self.origin
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.stack([x0 + c * u - s * v, y0 + s * u + c * v], axis=-1)
+
+    def world_to_pixel(self, xy_m: FloatArray) -> tuple[IntArray, IntArray]:
+        """The ``(rows, cols)`` of the cells holding points ``xy_m``, shape (k, 2).
+
+        Points off the grid get indices out of range; see :meth:`contains`.
+        """
+        xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
+        x0, y0, yaw = self.origin
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = xy[:, 0] - x0, xy[:, 1] - y0
+        u, v = c * dx + s * dy, -s * dx + c * dy
+        cols = np.floor(u / self.resolution_m).astype(np.int64)
+        rows = self.shape[0] - 1 - np.floor(v / self.resolution_m).astype(np.int64)
+        return rows, cols
+
+    def contains(self, rows: IntArray, cols: IntArray) -> BoolArray:
+        """Whether cells ``(rows, cols)`` lie on the grid."""
+        return (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+
+
+def read_occupancy(path: str | os.PathLike[str]) -> OccupancyGrid:
+    """Read a ROS ``map_server`` map: its YAML file and the image it names.
+
+    Raises
+    ------
+    InputFileError
+        The YAML or its image is missing or unreadable.
+    FloorPlanError
+        YAML that is not flat ``key: value`` lines, a missing field, a bad value; the
+        message names the file and the field.
+    MissingExtraError
+        Pillow (the ``floorplan`` extra) is not installed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> grid = OccupancyGrid(np.eye(3, dtype=bool), ~np.eye(3, dtype=bool), 0.1, (0, 0, 0))
+    >>> write_occupancy(folder / "m.yaml", grid)
+    >>> read_occupancy(folder / "m.yaml").occupied.tolist()[0]
+    [True, False, False]
+    """
+    p = check_readable(path, "map YAML")
+    fields = _parse_yaml(p)
+    for key in REQUIRED:
+        if key not in fields:
+            raise FloorPlanError(
+                f"{p}: {key}: missing; map_server maps need {', '.join(REQUIRED)}"
+            )
+    resolution = _positive(fields["resolution"], p, "resolution")
+    origin = _origin(fields["origin"], p)
+    negate = _negate(fields["negate"], p)
+    occ_t = _fraction(fields["occupied_thresh"], p, "occupied_thresh")
+    free_t = _fraction(fields["free_thresh"], p, "free_thresh")
+    if free_t > occ_t:
+        raise FloorPlanError(
+            f"{p}: free_thresh: expected at most occupied_thresh ({occ_t}), got {free_t}"
+        )
+    mode = str(fields.get("mode", "trinary"))
+    if mode not in MODES:
+        raise FloorPlanError(f"{p}: mode: expected one of {', '.join(MODES)}, got {mode!r}")
+    image = _image_path(fields["image"], p)
+    values = _read_image(image, p)
+    occupied, free = _classify(values, mode=mode, negate=negate, occ_t=occ_t, free_t=free_t)
+    return OccupancyGrid(occupied, free, resolution, origin)
+
+
+def write_occupancy(
+    path: str | os.PathLike[str], grid: OccupancyGrid, *, image_name: str | None = None
+) -> None:
+    """Write ``grid`` as a ``map_server`` YAML and a PGM beside it.
+
+    Free cells are 254, occupied 0 and unknown 205, as ``map_saver`` writes them.
+    """
+    target = Path(path)
+    name = image_name or target.with_suffix(".pgm").name
+    pixels = np.full(grid.shape, 205, dtype=np.uint8)
+    pixels[grid.free] = 254
+    pixels[grid.occupied] = 0
+    header = f"P5\n{grid.shape[1]} {grid.shape[0]}\n255\n".encode()
+    with open_atomic(target.parent / name) as f:
+        f.write(header + pixels.tobytes())
+    x, y, yaw = grid.origin
+    text = (
+        f"image: {name}\nresolution: {grid.resolution_m:g}\n"
+        f"origin: [{x:.6g}, {y:.6g}, {yaw:.6g}]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n"
+    )
+    write_atomic(target, text.encode())
+
+
+def _parse_yaml(p: Path) -> dict[str, Any]:
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InputFileError(f"{p}: expected a UTF-8 YAML map file, got binary data") from err
+    fields: dict[str, Any] = {}
+    for n, raw in enumerate(text.splitlines(), start=1):
+        line = _strip_comment(raw).rstrip()
+        if not line.strip() or line.strip() in ("---", "..."):
+            continue
+        key, sep, value = line.partition(":")
+        if not sep or not key.strip() or key != key.lstrip() or " " in key.strip():
+            raise FloorPlanError(
+                f"{p} line {n}: expected 'key: value' (a flat map_server YAML), got {raw!r}"
+            )
+        fields[key.strip()] = _scalar_or_list(value.strip(), p, n)
+    if not fields:
+        raise FloorPlanError(f"{p}: expected map_server YAML fields, got an empty file")
+    return fields
+
+
+def _strip_comment(line: str) -> str:
+    quote = ""
+    for k, ch in enumerate(line):
+        if ch in "'\"" and (not quote or quote == ch):
+            quote = "" if quote else ch
+        elif ch == "#" and not quote and (k == 0 or line[k - 1].isspace()):
+            return line[:k]
+    return line
+
+
+def _scalar_or_list(value: str, p: Path, n: int) -> Any:
+    if value.startswith("["):
+        if not value.endswith("]"):
+            raise FloorPlanError(
+                f"{p} line {n}: expected a one-line list [a, b, c], got {value!r}"
+            )
+        inner = value[1:-1].strip()
+        return [_scalar(v.strip()) for v in inner.split(",")] if inner else []
+    return _scalar(value)
+
+
+def _scalar(value: str) -> Any:
+    if len(value) >= 2 and value[0] == value[-1] and value[0] in "'\"":
+        return value[1:-1]
+    try:
+        return int(value)
+    except ValueError:
+        pass
+    try:
+        return float(value)
+    except ValueError:
+        return value
+
+
+def _number(value: Any, p: Path, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise FloorPlanError(f"{p}: {key}: expected a number, got {value!r}")
+    return float(value)
+
+
+def _positive(value: Any, p: Path, key: str) -> float:
+    x = _number(value, p, key)
+    if x <= 0:
+        raise FloorPlanError(f"{p}: {key}: expected a positive number, got {value!r}")
+    return x
+
+
+def _fraction(value: Any, p: Path, key: str) -> float:
+    x = _number(value, p, key)
+    if not 0.0 <= x <= 1.0:
+        raise FloorPlanError(f"{p}: {key}: expected a number in [0, 1], got {value!r}")
+    return x
+
+
+def _origin(value: Any, p: Path) -> tuple[float, float, float]:
+    if not (isinstance(value, list) and len(value) == 3):
+        raise FloorPlanError(f"{p}: origin: expected [x, y, yaw], got {value!r}")
+    x, y, yaw = (_number(v, p, "origin") for v in value)
+    return (x, y, yaw)
+
+
+def _negate(value: Any, p: Path) -> bool:
+    if value in (0, 1) and not isinstance(value, float):
+        return bool(value)
+    if isinstance(value, str) and value.lower() in ("true", "false"):
+        return value.lower() == "true"
+    raise FloorPlanError(f"{p}: negate: expected 0 or 1, got {value!r}")
+
+
+def _image_path(value: Any, p: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        raise FloorPlanError(f"{p}: image: expected a file name, got {value!r}")
+    image = Path(value) if Path(value).is_absolute() else p.parent / value
+    if not image.is_file():
+        raise InputFileError(f"{p}: image: {image} not found")
+    return image
+
+
+def _read_image(image: Path, p: Path) -> NDArray[np.float64]:
+    try:
+        from PIL import Image, UnidentifiedImageError
+    except ImportError as err:
+        raise MissingExtraError(
+            "reading occupancy grids needs Pillow: pip install 'hallsnap[floorplan]'"
+        ) from err
+    try:
+        with Image.open(image) as im:
+            mode = im.mode
+            pixels = np.asarray(im.convert("RGBA" if "A" in mode else "RGB"), dtype=np.float64)
+    except (UnidentifiedImageError, OSError) as err:
+        raise FloorPlanError(f"{p}: image: {image} is not a readable PGM/PNG image") from err
+    if mode in ("L", "P", "1", "I", "I;16"):
+        return pixels[..., 0]
+    return np.asarray(pixels[..., :3].mean(axis=-1), dtype=np.float64)
+
+
+def _classify(
+    values: NDArray[np.float64], *, mode: str, negate: bool, occ_t: float, free_t: float
+) -> tuple[BoolArray, BoolArray]:
+    if mode == "raw":
+        known = values <= 100
+        p = np.where(known, values / 100.0, np.nan)
+    else:
+        p = values / 255.0 if negate else (255.0 - values) / 255.0
+    with np.errstate(invalid="ignore"):
+        return p > occ_t, p < free_t
