@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from hallsnap import HallsnapError, background
+from hallsnap import background
 
 
 def fail(message: str) -> None:
@@ -19,7 +19,7 @@ def test_a_job_runs_and_its_file_is_there(tmp_path: Path) -> None:
 
 def test_a_failing_job_raises_in_the_parent() -> None:
     job = background.start(fail, "no ink")
-    with pytest.raises(HallsnapError, match="ValueError: no ink"):
+    with pytest.raises(background.WorkerError, match="ValueError: no ink"):
         job.wait()
 
 

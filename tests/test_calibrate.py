@@ -71,3 +71,10 @@ def test_without_turns_the_turn_scales_are_unknown(rng: np.random.Generator) -> 
     assert np.isnan(c.turn_scale_left.value)
     assert c.as_dict()["turn_scale_left"] == {"value": None, "stderr": None, "count": 0}
     assert np.allclose(correct(odo, c).dr, odo.dr)  # unknown scales change nothing
+
+
+def test_drift_survives_rounds_without_turns(rng: np.random.Generator) -> None:
+    hmap = toy_map("corridor")
+    odo = walk_odometry(hmap, ["A", "B"], rng=rng, noise=OdometryNoise(gyro_bias_rad_s=0.003))
+    done = calibrate(odo, lambda o: snap_odometry(hmap, o, start_at_node(hmap, "A", 0.0)))
+    assert done.calibration.drift_rad_s.value == pytest.approx(0.003, rel=0.1)

@@ -213,3 +213,30 @@ def test_an_isolated_start_intersection_is_refused() -> None:
     hmap = HallwayMap.from_records([("A", 0, 0), ("B", 5, 0), ("Z", 50, 50)], [("A", "B")])
     with pytest.raises(SnapError, match="intersection 'Z' has no hallways"):
         start_at_node(hmap, "Z", 0.0)
+
+
+def test_reversing_samples_are_placed_backwards() -> None:
+    hmap = toy_map("L")
+    t = np.arange(0, 40, 0.1)
+    dm = np.where(t < 20, 0.1, np.where(t < 30, -0.1, 0.0))
+    # the log stops 10 m back down the hallway: an open end, placed by its own travel
+    run = snap_odometry(
+        hmap, Odometry(t, dm, np.zeros(t.size)), start_at_node(hmap, "A", 0.0), open_end=True
+    )
+    assert [hmap.ids[i] for i in run.result.intersections] == ["A", "B", "A"]
+    x = run.path.x
+    assert x[int(np.argmin(np.abs(t - 20)))] == pytest.approx(20.0, abs=0.2)
+    assert x[int(np.argmin(np.abs(t - 25)))] == pytest.approx(15.0, abs=0.6)
+    assert x[-1] == pytest.approx(10.0, abs=0.6)
+
+
+@pytest.mark.parametrize("method", ["greedy", "beam", "global"])
+def test_a_start_far_along_a_long_hallway_keeps_its_run(method: str) -> None:
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 50, 0), ("C", 50, 12), ("D", 40, 12)],
+        [("A", "B"), ("B", "C"), ("C", "D")],
+    )
+    starts = start_at_pose(hmap, 48.0, 0.0, 0.0)
+    segs = [seg(0, 2.0, 0), seg(1, 12.0, 90), seg(2, 10.0, 90)]
+    result = snap(hmap, segs, starts, method=method)
+    assert ids(hmap, result.intersections) == ["A", "B", "C", "D"]

@@ -22,9 +22,11 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
-from hallsnap.errors import HallsnapError
+__all__ = ["Job", "WorkerError", "start"]
 
-__all__ = ["Job", "start"]
+
+class WorkerError(RuntimeError):
+    """The job failed in the worker: a bug, not bad input (the CLI exits 1)."""
 
 
 class Job:
@@ -35,13 +37,13 @@ class Job:
         self._receive = receive
 
     def wait(self) -> None:
-        """Wait for the job; raise :class:`HallsnapError` with its message if it failed."""
+        """Wait for the job; raise :class:`WorkerError` with its message if it failed."""
         if self._child is None:
             return
         message = self._receive.recv() if self._receive.poll(None) else "the worker died"
         self._finish()
         if message is not None:
-            raise HallsnapError(str(message))
+            raise WorkerError(str(message))
 
     def cancel(self) -> None:
         """Stop the job (if it still runs) and wait until it has."""
@@ -59,7 +61,7 @@ class Job:
 def start(job: Callable[..., Any], *args: Any) -> Job:
     """Start ``job(*args)`` in a forked child (Linux); elsewhere run it now.
 
-    A failure in the child comes back from :meth:`Job.wait` as a :class:`HallsnapError`
+    A failure in the child comes back from :meth:`Job.wait` as a :class:`WorkerError`
     carrying the child's message.
     """
     if not sys.platform.startswith("linux"):

@@ -113,7 +113,8 @@ class Calibration:
             _times(self.turn_scale_left, more.turn_scale_left),
             _times(self.turn_scale_right, more.turn_scale_right),
             Estimate(
-                self.drift_rad_s.value + more.drift_rad_s.value * _mean_turn_scale(self),
+                _drift(self.drift_rad_s.value)
+                + _drift(more.drift_rad_s.value) * _mean_turn_scale(self),
                 more.drift_rad_s.stderr,
                 more.drift_rad_s.count,
             ),
@@ -126,7 +127,11 @@ def _times(a: Estimate, b: Estimate) -> Estimate:
 
 
 def _mean_turn_scale(c: Calibration) -> float:
-    return float(np.nanmean([c.turn_scale_left.value, c.turn_scale_right.value]))
+    """The scale :func:`correct` divides a straight's rotation by.
+
+    The mean of the two turn scales, an unknown one counting as 1.
+    """
+    return (_scale(c.turn_scale_left.value) + _scale(c.turn_scale_right.value)) / 2
 
 
 def correct(odometry: Odometry, calibration: Calibration) -> Odometry:

@@ -120,6 +120,13 @@ def _count(text: str) -> int:
     return value
 
 
+def _at_least_one(text: str) -> int:
+    value = _count(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {text!r}")
+    return value
+
+
 def _fraction(text: str) -> float:
     value = _number(text)
     if value < 0:
@@ -260,7 +267,7 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     sim.add_argument("map", help="hallway map file, or a bundled one: " + ", ".join(BUNDLED))
     sim.add_argument(
         "--walk-length",
-        type=_count,
+        type=_at_least_one,
         default=20,
         metavar="N",
         help="hallways in the walk (default 20)",
@@ -284,7 +291,9 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         help="the paper's rotation noise: each turn +- B rad",
     )
     for name, default, text in NOISE_OPTIONS:
-        sim.add_argument(f"--{name}", type=_number, default=default, metavar="X", help=text)
+        # scales > 0; a bias either way; spreads and probabilities >= 0
+        kind = _positive if "scale" in name else _number if "bias" in name else _fraction
+        sim.add_argument(f"--{name}", type=kind, default=default, metavar="X", help=text)
     _add_out(sim, "hallsnap-sim")
     study = sub.add_parser(
         "study",
@@ -304,10 +313,17 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         metavar="START:STOP:STEP",
         help="rotation noise values, rad (default 0:1:0.2)",
     )
-    study.add_argument("--iterations", type=_count, default=100, metavar="N")
-    study.add_argument("--methods", default="greedy,beam,global", metavar="M,M,...")
+    study.add_argument("--iterations", type=_at_least_one, default=100, metavar="N")
+    study.add_argument(
+        "--methods",
+        default="greedy,beam,global",
+        metavar="M,M,...",
+        help="search methods to compare, each optionally with its metric: "
+        "greedy,beam,global:gaussian (a method alone uses the paper's "
+        "relative metric)",
+    )
     study.add_argument("--level", choices=[lv.value for lv in Level], default=Level.SEGMENTS.value)
-    study.add_argument("--walk-length", type=_count, default=20, metavar="N")
+    study.add_argument("--walk-length", type=_at_least_one, default=20, metavar="N")
     study.add_argument("--seed", type=_count, default=0, metavar="S")
     study.add_argument(
         "--workers", type=_count, default=0, metavar="N", help="processes (default: every core)"
@@ -361,7 +377,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--beam-width",
-        type=_count,
+        type=_at_least_one,
         default=5,
         metavar="K",
         help="partial paths kept by --method beam (default 5)",
@@ -534,9 +550,10 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             match.segments,
             starts,
             args.alternatives,
-            metric=args.metric,
+            metric=match.result.metric,  # ranked by the cost the path itself was found by
             straight_tolerance_deg=args.straight_tolerance,
             open_end=args.open_end,
+            beam_width=max(20, 4 * args.alternatives, args.beam_width),
         )
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
         write_snap(

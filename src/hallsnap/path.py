@@ -126,14 +126,18 @@ def _fractions(odometry: Odometry, result: SnapResult, *, open_end: bool) -> Flo
     total = np.array([s.segment.length_m for s in result.segments])
     counts = np.diff(np.append(first, len(odometry)))
     within = after - np.repeat(after[first] - odometry.dm[first], counts)
-    denom = np.repeat(np.where(total > 1e-9, total, np.inf), counts)
+    # a segment driven backwards has negative travel and negative progress alike
+    denom = np.repeat(np.where(np.abs(total) > 1e-9, total, np.inf), counts)
     fraction = np.clip(within / denom, 0.0, 1.0)
     if open_end and len(result.segments) > 1:
         last = result.segments[-1]
         ratios = [
-            s.hm_m / s.segment.length_m for s in result.segments[:-1] if s.segment.length_m > 1e-9
+            s.hm_m / abs(s.segment.length_m)
+            for s in result.segments[:-1]
+            if abs(s.segment.length_m) > 1e-9
         ]
         scale = float(np.median(ratios)) if ratios else 1.0
         sl = slice(last.segment.i_start, last.segment.i_end)
-        fraction[sl] = np.clip(within[sl] * scale / last.hm_m, 0.0, 1.0)
+        forward = 1.0 if last.segment.length_m >= 0 else -1.0  # backing up: progress < 0
+        fraction[sl] = np.clip(within[sl] * forward * scale / last.hm_m, 0.0, 1.0)
     return np.asarray(fraction, dtype=np.float64)

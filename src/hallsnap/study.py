@@ -16,7 +16,9 @@ map (from the true start and heading, as many segments) that fit every observed 
 within the noise bounds: ``|dM / hM - 1| <= alpha`` and ``|dR - hR| <= beta`` (with a
 small margin at raw level, where the sensor adds its own).  An ideal decoder with a
 uniform prior over those walks is right with probability ``1 / count``; the mean over a
-cell's trajectories is the best success rate any method could reach there.
+cell's trajectories is the best success rate any method could reach there.  Where no walk
+fits (at raw level the sensor's own error can push the true walk out of the bounds) the
+trajectory counts as 0.
 
 Each trajectory's random numbers come from its own generator, spawned from the study's
 seed by (cell, iteration), so a table does not depend on how the work is split between
@@ -226,6 +228,8 @@ def method_names(text: str) -> list[str]:
     A method alone uses the paper's relative metric.
     """
     names = [m.strip() for m in text.split(",") if m.strip()]
+    if not names:
+        raise SnapError(f"methods: expected a comma-separated list of methods, got {text!r}")
     known = {m.value for m in Method}
     metrics = {m.value for m in MetricName}
     for name in names:
@@ -363,7 +367,7 @@ def summarise(trials: Sequence[Trial]) -> list[CellSummary]:
             m,
             float(np.mean([t.success for t in g])),
             float(np.mean([t.time_s for t in g])),
-            float(np.mean([1.0 / max(t.consistent, 1) for t in g])),
+            float(np.mean([1.0 / t.consistent if t.consistent else 0.0 for t in g])),
             len(g),
         )
         for (a, b, m), g in groups.items()

@@ -91,3 +91,14 @@ def test_missing_file_and_directory(tmp_path: Path) -> None:
         read_odometry_csv(tmp_path / "nope.csv")
     with pytest.raises(InputFileError, match="expected an odometry file, got a directory"):
         read_odometry_csv(tmp_path)
+
+
+def test_path_csv_columns_are_found_by_name(tmp_path: Path) -> None:
+    from hallsnap.io import read_path_csv
+
+    p = tmp_path / "gt.csv"
+    p.write_text("x,y,theta,t,extra\n1,2,0,5,a\n3,,0,6,b\n")
+    t, x, y, _ = read_path_csv(p)
+    assert t.tolist() == [5.0, 6.0]
+    assert x.tolist() == [1.0, 3.0]
+    assert np.isnan(y[1])

@@ -96,3 +96,12 @@ def test_binary_and_missing_reading_files(tmp_path: Path) -> None:
         read_readings_csv(src)
     with pytest.raises(InputFileError, match="readings file not found"):
         read_readings_csv(tmp_path / "none.csv")
+
+
+def test_form_feeds_are_text_and_unterminated_quotes_are_refused(tmp_path: Path) -> None:
+    src = tmp_path / "r.csv"
+    src.write_text("t,note\n0.5,a\x0cb\n1.0,c\n")
+    assert read_readings_csv(src).rows[0] == ["0.5", "a\x0cb"]
+    src.write_text('t,note\n0.5,"open\n')
+    with pytest.raises(OdometryError, match="expected CSV"):
+        read_readings_csv(src)

@@ -96,7 +96,10 @@ def read_readings_csv(path: str | os.PathLike[str], *, time_column: str = "t") -
     """
     p = check_readable(path, "readings")
     text = _decode(p)
-    records = list(_records(text))
+    try:
+        records = list(_records(text))
+    except csv.Error as err:
+        raise OdometryError(f"{p}: expected CSV, {err}") from err
     if not records or not any(f.strip() for f in records[0][1]):
         raise OdometryError(f"{p}: empty file; expected a header line with a time column")
     header = tuple(records[0][1])
@@ -129,11 +132,11 @@ def _decode(p: Path) -> str:
 def _records(text: str) -> Iterator[tuple[int, list[str]]]:
     """``(line, fields)`` of every non-blank row; quoted fields only cost time if present."""
     if '"' not in text:
-        for n, line in enumerate(text.splitlines(), start=1):
+        for n, line in enumerate(text.split("\n"), start=1):
             if line.strip():
-                yield n, line.split(",")
+                yield n, line.rstrip("\r").split(",")
         return
-    reader = csv.reader(io.StringIO(text, newline=""))
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
     for fields in reader:
         if any(f.strip() for f in fields):
             yield reader.line_num, fields

@@ -79,14 +79,29 @@ def write_path_csv(path: str | os.PathLike[str], poses: SnappedPath) -> None:
 
 
 def read_path_csv(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], ...]:
-    """Read a ``path.csv`` back as arrays ``(t, x, y, theta)``."""
+    """Read poses ``(t, x, y, theta)`` from a CSV with those columns, found by name.
+
+    Other columns are ignored; empty and ``nan`` positions are NaN (no position).
+    """
     p = check_readable(path, "path")
+    with p.open("r", encoding="utf-8-sig", errors="replace") as f:
+        header = f.readline()
+    names = [h.strip().lower() for h in header.split(",")]
+    missing = [c for c in ("t", "x", "y", "theta") if c not in names]
+    if missing:
+        raise OdometryError(f"{p} line 1: expected columns t,x,y,theta, found {header.strip()}")
+    usecols = [names.index(c) for c in ("t", "x", "y", "theta")]
     try:
-        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+        data = np.loadtxt(
+            p,
+            delimiter=",",
+            skiprows=1,
+            ndmin=2,
+            usecols=usecols,
+            converters=lambda s: float(s.strip() or "nan"),
+        )
     except ValueError as err:
-        raise OdometryError(f"{p}: expected a path CSV with columns t,x,y,theta: {err}") from err
-    if data.shape[1] != 4:
-        raise OdometryError(f"{p}: expected 4 columns t,x,y,theta, got {data.shape[1]}")
+        raise OdometryError(f"{p}: expected numbers in columns t,x,y,theta: {err}") from err
     return tuple(np.ascontiguousarray(c) for c in data.T)
 
 

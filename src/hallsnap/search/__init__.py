@@ -118,7 +118,8 @@ def snap(
     method_name = _method_name(method)
     metric_name, metric_fn = resolve_metric(default_metric(method_name, metric))
     moves = hmap.moves(
-        straight_tolerance_deg=straight_tolerance_deg, max_length_m=longest_run_m(segments)
+        straight_tolerance_deg=straight_tolerance_deg,
+        max_length_m=longest_run_m(segments) + _behind(starts),
     )
     search = SnapProblem(hmap, moves, segments, metric_fn, open_end)
     if method_name == Method.GREEDY.value:
@@ -152,7 +153,8 @@ def alternatives(
         raise SnapError("segments: expected at least one segment, got none")
     metric_name, metric_fn = resolve_metric(default_metric(Method.GLOBAL.value, metric))
     moves = hmap.moves(
-        straight_tolerance_deg=straight_tolerance_deg, max_length_m=longest_run_m(segments)
+        straight_tolerance_deg=straight_tolerance_deg,
+        max_length_m=longest_run_m(segments) + _behind(starts),
     )
     problem = SnapProblem(hmap, moves, segments, metric_fn, open_end)
     width = beam_width or max(20, 4 * n)
@@ -182,6 +184,11 @@ def longest_run_m(segments: Sequence[Segment]) -> float:
     than every hallway a real snap takes.
     """
     return RUN_CAP * max(abs(s.length_m) for s in segments)
+
+
+def _behind(starts: Sequence[Start] | None) -> float:
+    """How much of its first hallway a start has behind it: runs may be that much longer."""
+    return max((s.offset_m for s in starts), default=0.0) if starts else 0.0
 
 
 def _method_name(method: str | Method) -> str:
