@@ -9,9 +9,10 @@ there.  Costs are computed for a block of segments at once, one vectorised metri
 per block, over the transitions into every state laid out as a padded (states x
 in-degree) matrix, so that a step is a gather, an add and a minimum along rows.
 
-Pruning keeps it exact: every cost is non-negative, so a state whose score already exceeds
-the score of some complete path (the greedy one, computed first) cannot lead to the best
-path, and is dropped.
+Optional pruning keeps it exact: every cost is non-negative, so a state whose score
+already exceeds the score of some complete path (``bound``) cannot lead to the best path,
+and is dropped.  (In this dense form pruning saves no arithmetic, so the default search
+passes no bound.)
 
 Examples
 --------
