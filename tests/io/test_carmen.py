@@ -176,6 +176,27 @@ def test_jitter_is_repaired_with_a_warning(
     p = write(
         tmp_path,
         odom(0, 0, 0, 0.0)
+        + odom(1, 0, 0, 0.5)
+        + odom(2, 0, 0, 0.4)
+        + odom(3, 0, 0, 0.6)
+        + odom(4, 0, 0, 0.55)
+        + odom(5, 0, 0, 1.2),
+    )
+    with caplog.at_level(logging.WARNING, logger="hallsnap"):
+        poses = read_poses_carmen(p)
+    assert poses.t.tolist() == [0.0, 0.5, 0.5, 0.6, 0.6, 1.2]
+    assert poses.x.tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    assert "2 timestamps went backwards by up to 0.100 s" in caplog.text
+    assert "the first at line 3" in caplog.text
+
+
+def test_an_isolated_spike_is_lowered_not_spread(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    # a stamp printed wrongly (1.0 among 0.3 s steps) would otherwise hold back two more
+    p = write(
+        tmp_path,
+        odom(0, 0, 0, 0.0)
         + odom(1, 0, 0, 1.0)
         + odom(2, 0, 0, 0.6)
         + odom(3, 0, 0, 0.9)
@@ -183,10 +204,8 @@ def test_jitter_is_repaired_with_a_warning(
     )
     with caplog.at_level(logging.WARNING, logger="hallsnap"):
         poses = read_poses_carmen(p)
-    assert poses.t.tolist() == [0.0, 1.0, 1.0, 1.0, 1.2]
-    assert poses.x.tolist() == [0.0, 1.0, 2.0, 3.0, 4.0]
-    assert "2 timestamps went backwards by up to 0.400 s" in caplog.text
-    assert "the first at line 3" in caplog.text
+    assert poses.t.tolist() == pytest.approx([0.0, 0.3, 0.6, 0.9, 1.2])
+    assert "1 isolated timestamp spike lowered" in caplog.text
 
 
 def test_a_large_step_back_in_time_is_an_error(tmp_path: Path) -> None:

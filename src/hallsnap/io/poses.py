@@ -95,7 +95,12 @@ def repair_jitter(
     where: Callable[[int], str],
     max_jitter_s: float = MAX_JITTER_S,
 ) -> FloatArray:
-    """Raise times that go backwards by less than ``max_jitter_s`` to the running maximum.
+    """Repair times that jitter: isolated spikes lowered, small steps back raised.
+
+    A single time above the next two while its neighbours are in order (a stamp printed
+    wrongly, say) is moved to its neighbours' midpoint, so that it does not hold back the
+    samples after it; what still goes backwards by less than ``max_jitter_s`` is raised to
+    the running maximum.
 
     Parameters
     ----------
@@ -120,9 +125,17 @@ def repair_jitter(
         A time ``max_jitter_s`` or more below an earlier one; the message names it.
     """
     times = np.array(t, dtype=np.float64)
+    spikes = _lower_spikes(times)
     peak = np.maximum.accumulate(times)
     back = peak - times
     if back.size == 0 or not back.max() > 0:
+        if spikes:
+            logger.warning(
+                "%s: %d isolated timestamp spike%s lowered to their neighbours' midpoint",
+                source,
+                spikes,
+                "" if spikes == 1 else "s",
+            )
         return times
     worst = int(np.argmax(back >= max_jitter_s)) if back.max() >= max_jitter_s else -1
     if worst >= 0:
@@ -131,7 +144,7 @@ def repair_jitter(
             f"(t = {times[worst]:.6f} after {peak[worst]:.6f}); steps back below "
             f"{max_jitter_s:g} s are repaired as jitter, larger ones are refused"
         )
-    count = int(np.count_nonzero(back > 0))
+    count = int(np.count_nonzero(back > 0)) + spikes
     first = int(np.argmax(back > 0))
     logger.warning(
         "%s: %d timestamp%s went backwards by up to %.3f s (jitter, the first at %s); raised "
@@ -143,6 +156,20 @@ def repair_jitter(
         where(first),
     )
     return peak
+
+
+def _lower_spikes(times: FloatArray) -> int:
+    """Lower, in place, every time that would hold back two or more samples.
+
+    It goes to the midpoint of its neighbours; one that holds back a single sample is left
+    to the running maximum.
+    """
+    if times.size < 4:
+        return 0
+    before, now, after, later = times[:-3], times[1:-2], times[2:-1], times[3:]
+    spike = np.flatnonzero((now > later) & (now > after) & (before <= after)) + 1
+    times[spike] = (times[spike - 1] + times[spike + 1]) / 2
+    return int(spike.size)
 
 
 def yaw_of_quaternion(qx: ArrayLike, qy: ArrayLike, qz: ArrayLike, qw: ArrayLike) -> FloatArray:
