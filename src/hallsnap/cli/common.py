@@ -1,0 +1,121 @@
+"""What the commands share: argument types, the bundled maps, and small output helpers."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from hallsnap.io.atomic import OutputSet
+from hallsnap.io.maps import read_map
+from hallsnap.map import HallwayMap
+
+DEMO_MISMATCH = 3
+
+
+BUNDLED = ("office", "grid8", "corridors")
+
+
+NOISE_OPTIONS = (
+    ("motion-scale", 1.0, "logged motion per true metre"),
+    ("turn-scale-left", 1.0, "logged rotation per true radian, left turns"),
+    ("turn-scale-right", 1.0, "logged rotation per true radian, right turns"),
+    ("gyro-bias", 0.0, "rotation added every second, rad/s"),
+    ("motion-noise", 0.0, "per-sample motion noise, a fraction"),
+    ("rotation-noise", 0.0, "per-sample rotation noise, rad"),
+    ("wobble", 0.0, "amplitude of a slow heading sway, rad"),
+    ("stop-probability", 0.0, "chance of a 5 s stop halfway along each hallway"),
+)
+
+
+AUTO = "auto"
+
+
+def _number(text: str, what: str = "a number") -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected finite {what}, got {text!r}")
+    return value
+
+
+def _degrees(text: str) -> float:
+    return _number(text, "degrees")
+
+
+def _pose(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not np.isfinite(values).all():
+        raise argparse.ArgumentTypeError(f"expected X,Y,DEG (three numbers), got {text!r}")
+    return values[0], values[1], values[2]
+
+
+def _tolerance(text: str) -> float:
+    value = _degrees(text)
+    if not 0 <= value < 90:
+        raise argparse.ArgumentTypeError(f"expected degrees in [0, 90), got {text!r}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def _at_least_one(text: str) -> int:
+    value = _count(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {text!r}")
+    return value
+
+
+def _fraction(text: str) -> float:
+    value = _number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _load_map(text: str | Path) -> HallwayMap:
+    """A map file, or one of the bundled maps by name."""
+    name = str(text)
+    if name in BUNDLED and not Path(name).exists():
+        with resources.as_file(resources.files("hallsnap") / "data" / f"{name}.json") as p:
+            return read_map(p)
+    return read_map(Path(name))
+
+
+def _wrote(files: OutputSet) -> str:
+    return f"wrote {', '.join(sorted(p.name for p in files.written))} in {files.folder}/"
+
+
+def _plots_available() -> bool:
+    if importlib.util.find_spec("matplotlib") is not None:
+        return True
+    print(
+        "warning: no evaluation.png: it needs matplotlib: pip install 'hallsnap[plot]'",
+        file=sys.stderr,
+    )
+    return False

@@ -1,0 +1,323 @@
+"""The command line's arguments: one sub-parser per command."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from hallsnap import __version__
+from hallsnap.cli.common import (
+    BUNDLED,
+    NOISE_OPTIONS,
+    _at_least_one,
+    _count,
+    _degrees,
+    _fraction,
+    _number,
+    _pose,
+    _positive,
+    _tolerance,
+)
+from hallsnap.io.formats import OdometryFormat
+from hallsnap.map_cli import add_map_commands
+from hallsnap.search import (
+    Method,
+    MetricName,
+)
+from hallsnap.study import Level
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hallsnap", description="Snap odometry onto a map of straight hallways."
+    )
+    parser.add_argument("--version", action="version", version=f"hallsnap {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    # --debug is also accepted after the subcommand
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--debug",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="show tracebacks and debug logs",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    snap = sub.add_parser("snap", parents=[common], help="snap an odometry log onto a hallway map")
+    snap.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+    snap.add_argument(
+        "odometry",
+        type=Path,
+        help="odometry: CSV (t,dm,dr or t,x,y,theta), TUM, CARMEN log, ROS bag",
+    )
+    _add_format_options(snap)
+    snap.add_argument(
+        "--save-as",
+        action="append",
+        choices=["tum"],
+        default=[],
+        help="also write the path as TUM (path.tum, for evo_ape tum ...)",
+    )
+    where = snap.add_mutually_exclusive_group(required=True)
+    where.add_argument(
+        "--start",
+        metavar="NODE",
+        help="start intersection id, or auto: search every intersection and "
+        "heading (global localisation)",
+    )
+    where.add_argument(
+        "--start-pose",
+        metavar="X,Y,DEG",
+        type=_pose,
+        help="start pose on a hallway (metres, degrees)",
+    )
+    snap.add_argument(
+        "--heading",
+        metavar="DEG",
+        type=_degrees,
+        help="heading at --start (default: try every hallway, keep the best)",
+    )
+    _add_snap_options(snap)
+    snap.add_argument(
+        "--readings",
+        type=Path,
+        metavar="CSV",
+        help="also locate these timestamped readings (see hallsnap locate)",
+    )
+    _add_readings_options(snap)
+    _add_out(snap, "hallsnap-out")
+    locate = sub.add_parser(
+        "locate", parents=[common], help="put timestamped readings on a snapped path"
+    )
+    locate.add_argument(
+        "path", type=Path, help="path.csv of a snap (path.geojson beside it helps)"
+    )
+    locate.add_argument("readings", type=Path, help="readings CSV with a time column")
+    locate.add_argument(
+        "--map",
+        type=Path,
+        metavar="MAP",
+        help="the hallway map (default: the one in summary.json beside PATH)",
+    )
+    _add_readings_options(locate)
+    _add_out(locate, "hallsnap-out")
+    demo = sub.add_parser(
+        "demo", parents=[common], help="run the whole job on the bundled office floor"
+    )
+    _add_out(demo, "hallsnap-demo")
+    _add_study_commands(sub, common)
+    add_map_commands(sub, common)
+    ev = sub.add_parser(
+        "evaluate", parents=[common], help="compare a snapped path with ground truth"
+    )
+    ev.add_argument("path", type=Path, help="the snapped path (path.csv, or TUM)")
+    ev.add_argument(
+        "groundtruth",
+        type=Path,
+        help="ground truth poses (CSV t,x,y,theta, TUM, CARMEN or a ROS bag)",
+    )
+    ev.add_argument(
+        "--max-error",
+        type=_positive,
+        default=2.0,
+        metavar="M",
+        help="the error that counts as a hit (default 2 m)",
+    )
+    ev.add_argument(
+        "--odometry",
+        type=Path,
+        metavar="FILE",
+        help="also evaluate plain dead reckoning of this log from the same start",
+    )
+    _add_format_options(ev, "odometry-")
+    ev.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="where evaluation.json and evaluation.png go (default: PATH's folder)",
+    )
+    noise = sub.add_parser(
+        "noise", parents=[common], help="draw the corrections of a finished run (noise.png)"
+    )
+    noise.add_argument(
+        "run", type=Path, help="the output folder of hallsnap snap (or its summary.json)"
+    )
+    return parser
+
+
+def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
+    sim = sub.add_parser(
+        "simulate",
+        parents=[common],
+        help="a random walk on a map and the odometry a device would log",
+    )
+    sim.add_argument("map", help="hallway map file, or a bundled one: " + ", ".join(BUNDLED))
+    sim.add_argument(
+        "--walk-length",
+        type=_at_least_one,
+        default=20,
+        metavar="N",
+        help="hallways in the walk (default 20)",
+    )
+    sim.add_argument("--seed", type=_count, default=0, metavar="S")
+    sim.add_argument("--start", metavar="NODE", help="first intersection (default: random)")
+    sim.add_argument("--u-turns", action="store_true", help="allow U-turns off dead ends")
+    sim.add_argument("--rate", type=_positive, default=20.0, metavar="HZ")
+    sim.add_argument(
+        "--alpha",
+        type=_fraction,
+        default=0.0,
+        metavar="A",
+        help="the paper's motion noise: each hallway's length x (1 +- A)",
+    )
+    sim.add_argument(
+        "--beta",
+        type=_fraction,
+        default=0.0,
+        metavar="B",
+        help="the paper's rotation noise: each turn +- B rad",
+    )
+    for name, default, text in NOISE_OPTIONS:
+        # scales > 0; a bias either way; spreads and probabilities >= 0
+        kind = _positive if "scale" in name else _number if "bias" in name else _fraction
+        sim.add_argument(f"--{name}", type=kind, default=default, metavar="X", help=text)
+    _add_out(sim, "hallsnap-sim")
+    study = sub.add_parser(
+        "study",
+        parents=[common],
+        help="success rates of the searches under noise (the paper's Fig. 4)",
+    )
+    study.add_argument("map", help="hallway map file, or a bundled one: " + ", ".join(BUNDLED))
+    study.add_argument(
+        "--alpha",
+        default="0:0.5:0.1",
+        metavar="START:STOP:STEP",
+        help="motion noise values (default 0:0.5:0.1)",
+    )
+    study.add_argument(
+        "--beta",
+        default="0:1:0.2",
+        metavar="START:STOP:STEP",
+        help="rotation noise values, rad (default 0:1:0.2)",
+    )
+    study.add_argument("--iterations", type=_at_least_one, default=100, metavar="N")
+    study.add_argument(
+        "--methods",
+        default="greedy,beam,global",
+        metavar="M,M,...",
+        help="search methods to compare, each optionally with its metric: "
+        "greedy,beam,global:gaussian (a method alone uses the paper's "
+        "relative metric)",
+    )
+    study.add_argument("--level", choices=[lv.value for lv in Level], default=Level.SEGMENTS.value)
+    study.add_argument("--walk-length", type=_at_least_one, default=20, metavar="N")
+    study.add_argument("--seed", type=_count, default=0, metavar="S")
+    study.add_argument(
+        "--workers", type=_count, default=0, metavar="N", help="processes (default: every core)"
+    )
+    _add_out(study, "hallsnap-study")
+
+
+def _add_format_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
+    p.add_argument(
+        f"--{prefix}format",
+        choices=[f.value for f in OdometryFormat],
+        help="the odometry file's format (default: told by name and content)",
+    )
+    p.add_argument(
+        f"--{prefix}topic",
+        metavar="TOPIC",
+        help="the nav_msgs/Odometry topic of a ROS bag (default: its only one)",
+    )
+
+
+def _add_out(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path(default),
+        metavar="DIR",
+        help=f"output folder (default: {default})",
+    )
+
+
+def _add_readings_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--time-column",
+        default="t",
+        metavar="NAME",
+        help="the readings' time column, seconds on the odometry clock (default t)",
+    )
+    p.add_argument(
+        "--value", metavar="COLUMN", help="draw this column along the hallways (values.png)"
+    )
+    p.add_argument("--units", metavar="TEXT", help="units of --value, for the colour bar")
+
+
+def _add_snap_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--method",
+        choices=[m.value for m in Method],
+        default=Method.GLOBAL.value,
+        help="greedy: the paper's search; beam: keep --beam-width guesses; "
+        "global: the best total cost over all walks (default)",
+    )
+    p.add_argument(
+        "--beam-width",
+        type=_at_least_one,
+        default=5,
+        metavar="K",
+        help="partial paths kept by --method beam (default 5)",
+    )
+    p.add_argument(
+        "--alternatives",
+        type=_count,
+        default=0,
+        metavar="N",
+        help="also list the N best distinct paths with a confidence in summary.json",
+    )
+    p.add_argument(
+        "--metric",
+        choices=[m.value for m in MetricName],
+        default=None,
+        help="relative: the paper's similarity (default for greedy); gaussian: "
+        "squared errors, the default for beam and global; distance",
+    )
+    p.add_argument(
+        "--straight-tolerance",
+        type=_tolerance,
+        default=10.0,
+        metavar="DEG",
+        help="largest bend passed straight through (default 10)",
+    )
+    p.add_argument(
+        "--window",
+        type=_positive,
+        default=1.5,
+        metavar="S",
+        help="turn detection window in seconds (default 1.5)",
+    )
+    p.add_argument(
+        "--min-turn",
+        type=_positive,
+        default=None,
+        metavar="DEG",
+        help="rotation that counts as a turn (default: half the map's smallest turn, 23-46)",
+    )
+    p.add_argument(
+        "--min-length",
+        type=_positive,
+        default=None,
+        metavar="M",
+        help="turns closer than this merge into one (default: 30%% of the shortest hallway)",
+    )
+    p.add_argument(
+        "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
+    )
+    p.add_argument("--no-plot", action="store_true", help="do not draw report.png")
+    p.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="estimate the odometry's motion scale, turn scales and heading drift, "
+        "correct them and snap again until they settle",
+    )

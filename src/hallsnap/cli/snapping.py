@@ -1,0 +1,370 @@
+"""``hallsnap snap``, ``locate``, ``demo``, ``noise`` and ``evaluate``."""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from hallsnap.calibrate import Calibrated, Estimate, calibrate
+from hallsnap.cli.common import (
+    AUTO,
+    DEMO_MISMATCH,
+    _load_map,
+    _plots_available,
+    _wrote,
+)
+from hallsnap.cli.parser import _parser
+from hallsnap.errors import HallsnapError
+from hallsnap.evaluate import evaluate
+from hallsnap.io.atomic import OutputSet, check_readable
+from hallsnap.io.formats import read_odometry, read_poses
+from hallsnap.io.maps import read_map
+from hallsnap.io.poses import Poses
+from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
+from hallsnap.io.results import read_path
+from hallsnap.io.tum import write_path_tum
+from hallsnap.locate import hallway_profile
+from hallsnap.map import HallwayMap
+from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
+from hallsnap.outputs import (
+    LOCATE_FILES,
+    SNAP_FILES,
+    Corrections,
+    LocatedReadings,
+    write_located,
+    write_noise,
+    write_snap,
+)
+from hallsnap.pipeline import PathMatch, snap_odometry
+from hallsnap.search import (
+    Start,
+    alternatives,
+    start_at_node,
+    start_at_pose,
+)
+
+
+def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...] | None:
+    """The starts to try; ``None`` for ``--start auto`` (unless a node is called auto)."""
+    if args.start == AUTO and AUTO not in hmap.ids:
+        if args.heading is not None:
+            raise HallsnapError("--heading needs a known --start, not auto")
+        return None
+    if args.start_pose is not None:
+        if args.heading is not None:
+            raise HallsnapError("--heading goes with --start; --start-pose carries its own")
+        x, y, deg = args.start_pose
+        return start_at_pose(hmap, x, y, float(np.radians(deg)))
+    heading = None if args.heading is None else float(np.radians(args.heading))
+    return start_at_node(hmap, args.start, heading)
+
+
+def _run(
+    hmap: HallwayMap,
+    odometry_path: Path,
+    starts: Sequence[Start] | None,
+    args: argparse.Namespace,
+) -> tuple[PathMatch, Calibrated | None]:
+    """Snap the log, and with ``--calibrate`` correct its systematic errors and snap again."""
+    odometry = read_odometry(
+        odometry_path, format=getattr(args, "format", None), topic=getattr(args, "topic", None)
+    )
+    if not np.any(odometry.dm):
+        raise HallsnapError(f"{odometry_path}: no forward motion in the log; nothing to snap")
+    snapper = functools.partial(
+        snap_odometry,
+        hmap,
+        starts=starts,
+        method=args.method,
+        metric=args.metric,
+        straight_tolerance_deg=args.straight_tolerance,
+        window_s=args.window,
+        min_turn_rad=None if args.min_turn is None else float(np.radians(args.min_turn)),
+        min_length_m=args.min_length,
+        open_end=args.open_end,
+        beam_width=max(1, args.beam_width),
+    )
+    if not getattr(args, "calibrate", False):
+        return snapper(odometry), None
+    calibrated = calibrate(odometry, snapper)
+    return calibrated.match, calibrated
+
+
+def _snap(args: argparse.Namespace) -> int:
+    done = _snap_and_write(args)
+    _print_snap(done, args.units)
+    return 0
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _SnapRun:
+    hmap: HallwayMap
+    match: PathMatch
+    calibrated: Calibrated | None
+    found: LocatedReadings | None
+    files: OutputSet
+
+
+def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
+    """Read every input (so that bad input writes nothing), snap, write the outputs."""
+    hmap = _load_map(args.map)
+    starts = _starts(hmap, args)
+    readings = _read_readings(args) if args.readings is not None else None
+    match, calibrated = _run(hmap, args.odometry, starts, args)
+    ranked = []
+    if args.alternatives:
+        ranked = alternatives(
+            hmap,
+            match.segments,
+            starts,
+            args.alternatives,
+            metric=match.result.metric,  # ranked by the cost the path itself was found by
+            straight_tolerance_deg=args.straight_tolerance,
+            open_end=args.open_end,
+            beam_width=max(20, 4 * args.alternatives, args.beam_width),
+        )
+    with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
+        write_snap(
+            files,
+            hmap,
+            match,
+            args.map,
+            plot=not args.no_plot,
+            calibrated=calibrated,
+            ranked=ranked,
+        )
+        if "tum" in args.save_as:
+            write_path_tum(files.path("path.tum"), match.path)
+        found = None
+        if readings is not None:
+            found = write_located(
+                files, hmap, match.path, readings, value=args.value, units=args.units
+            )
+    return _SnapRun(hmap, match, calibrated, found, files)
+
+
+def _print_snap(done: _SnapRun, units: str | None) -> None:
+    print(_describe(done.hmap, done.match))
+    print(_describe_noise(noise_of(done.match.result)))
+    if done.calibrated is not None:
+        print(_describe_calibration(done.hmap, done.calibrated))
+    if done.found is not None:
+        print(_describe_located(done.hmap, done.found, units))
+    print(_wrote(done.files))
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    truth = read_poses(args.groundtruth)
+    path = read_poses(args.path)
+    found = {
+        "snapped": evaluate(
+            path.t, path.x, path.y, truth.t, truth.x, truth.y, max_error_m=args.max_error
+        )
+    }
+    if args.odometry is not None:
+        odometry = read_odometry(
+            args.odometry, format=args.odometry_format, topic=args.odometry_topic
+        )
+        x0, y0, heading = _start_pose(args.path, path)
+        x, y, _ = odometry.dead_reckon(x0, y0, heading)
+        found["dead reckoning"] = evaluate(
+            odometry.t, x, y, truth.t, truth.x, truth.y, max_error_m=args.max_error
+        )
+    out = args.out if args.out is not None else args.path.parent
+    with OutputSet(out) as files:
+        document = {k: v.as_dict() for k, v in found.items()}
+        files.path("evaluation.json").write_text(json.dumps(document, indent=1) + "\n")
+        if _plots_available():
+            from hallsnap import plot_eval
+
+            plot_eval.save_evaluation(files.path("evaluation.png"), found)
+    for name, e in found.items():
+        print(
+            f"{name}: median {e.median_m:.2f} m, 90 % within {e.p90_m:.2f} m; within 2 m "
+            f"{100 * e.within_2m:.0f} %, within 5 m {100 * e.within_5m:.0f} %, within "
+            f"{e.max_error_m:g} m {100 * e.within_max:.0f} %; coverage {100 * e.coverage:.0f} %"
+        )
+    print(_wrote(files))
+    return 0
+
+
+def _start_pose(path_file: Path, path: Poses) -> tuple[float, float, float]:
+    """The start a snap used (its summary.json), else the path's first pose."""
+    summary = path_file.with_name("summary.json")
+    if summary.is_file():
+        try:
+            start = json.loads(summary.read_text(encoding="utf-8"))["start"]
+            return float(start["x"]), float(start["y"]), float(np.radians(start["heading_deg"]))
+        except (ValueError, KeyError, TypeError):
+            pass
+    return float(path.x[0]), float(path.y[0]), float(path.theta[0])
+
+
+def _noise(args: argparse.Namespace) -> int:
+    summary_path = args.run / "summary.json" if args.run.is_dir() else args.run
+    check_readable(summary_path, "summary")
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise HallsnapError(f"{summary_path}: expected hallsnap's summary.json: {err}") from err
+    corrections = Corrections.from_summary(summary, str(summary_path))
+    noise = estimate_noise(corrections.motion_error, corrections.rotation_error_rad)
+    print(_describe_noise(noise))
+    with OutputSet(summary_path.parent) as files:
+        write_noise(
+            files, corrections, title=f"corrections each snap needed: {summary.get('map', '')}"
+        )
+    print(_wrote(files))
+    return 0
+
+
+def _describe_noise(noise: NoiseEstimate) -> str:
+    m, r = noise.motion, noise.rotation
+    text = (
+        f"noise: motion median {100 * m.median:+.1f} % (MAD {100 * m.mad:.1f} %, 90 % "
+        f"within {100 * m.p90_abs:.1f} %, max {100 * m.max_abs:.1f} %); rotation median "
+        f"{np.degrees(r.median):+.1f} deg (MAD {np.degrees(r.mad):.1f}, 90 % within "
+        f"{np.degrees(r.p90_abs):.1f}, max {np.degrees(r.max_abs):.1f} deg)"
+    )
+    if not noise.doubtful:
+        return text + "; no doubtful snaps"
+    lines = [text + f"; {len(noise.doubtful)} doubtful snap(s):"]
+    lines += [f"  segment {d.segment}: {d.reason}" for d in noise.doubtful[:10]]
+    if len(noise.doubtful) > 10:
+        lines.append(f"  ... and {len(noise.doubtful) - 10} more in summary.json")
+    return "\n".join(lines)
+
+
+def _describe_calibration(hmap: HallwayMap, calibrated: Calibrated) -> str:
+    c = calibrated.calibration
+
+    def show(e: Estimate, scale: float = 1.0, digits: int = 3) -> str:
+        return f"{e.value * scale:.{digits}f} +- {e.stderr * scale:.{digits}f}"
+
+    before, after = calibrated.first.result, calibrated.match.result
+    changed = "changed" if before.intersections != after.intersections else "unchanged"
+    return (
+        f"calibration ({len(calibrated.history) - 1} rounds): motion scale "
+        f"{show(c.motion_scale)}, turn scale left {show(c.turn_scale_left)} right "
+        f"{show(c.turn_scale_right)}, heading drift "
+        f"{show(c.drift_rad_s, float(np.degrees(60.0)), 2)} deg/min; score "
+        f"{before.score:.3f} -> {after.score:.3f}, path {changed}"
+    )
+
+
+def _locate(args: argparse.Namespace) -> int:
+    path = read_path(args.path)
+    hmap = read_map(args.map if args.map is not None else _map_of(args.path))
+    readings = _read_readings(args)
+    with OutputSet(args.out, owns=LOCATE_FILES) as files:
+        found = write_located(files, hmap, path, readings, value=args.value, units=args.units)
+    print(_describe_located(hmap, found, args.units))
+    print(_wrote(files))
+    return 0
+
+
+def _read_readings(args: argparse.Namespace) -> Readings:
+    """Read (and check) the readings before anything is written."""
+    readings = read_readings_csv(args.readings, time_column=args.time_column)
+    if args.value is not None:
+        column_values(readings, args.value)
+    return readings
+
+
+def _map_of(path_csv: Path) -> Path:
+    """The map a snap used, from the summary.json beside its path.csv."""
+    summary = Path(path_csv).with_name("summary.json")
+    try:
+        return Path(json.loads(summary.read_text(encoding="utf-8"))["map_file"])
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise HallsnapError(
+            f"{summary}: cannot tell which map {path_csv} was snapped onto; give --map MAP"
+        ) from err
+
+
+def _describe(hmap: HallwayMap, match: PathMatch) -> str:
+    r = match.result
+    ids = [hmap.ids[i] for i in r.intersections]
+    route = " > ".join(ids if len(ids) <= 16 else [*ids[:8], "...", *ids[-7:]])
+    motion = np.median([abs(s.motion_error) for s in r.segments]) * 100
+    rotation = np.degrees(np.median([abs(s.rotation_error_rad) for s in r.segments]))
+    return "\n".join(
+        [
+            f"snapped {len(match.odometry)} samples ({match.odometry.duration_s:.0f} s) in "
+            f"{len(r.segments)} segment{'s' if len(r.segments) != 1 else ''} onto "
+            f"{hmap.name or 'the map'} ({r.method}, {r.metric})",
+            f"path: {route}",
+            f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
+            f"rotation {rotation:.1f} deg",
+        ]
+    )
+
+
+def _describe_located(hmap: HallwayMap, found: LocatedReadings, units: str | None) -> str:
+    located = found.located
+    counts = {k: v for k, v in located_count(located).items() if v and k != "ok"}
+    text = f"located {int(located.ok.sum())} of {len(located)} readings" + "".join(
+        f"; {v} {k.replace('_', ' ')}" for k, v in counts.items()
+    )
+    if found.values is None:
+        return text
+    use = located.ok & np.isfinite(found.values)
+    if not use.any():
+        return text + f"\n{found.value}: no located values"
+    k = int(np.flatnonzero(use)[np.argmin(found.values[use])])
+    a, b = hmap.hallways[located.hallway[k]]
+    unit = f" {units}" if units else ""
+    return text + (
+        f"\n{found.value}: {found.values[use].min():.4g} to {found.values[use].max():.4g}"
+        f"{unit}; lowest at ({located.x[k]:.1f}, {located.y[k]:.1f}) m on hallway "
+        f"{hmap.ids[a]}-{hmap.ids[b]}"
+    )
+
+
+def _demo(args: argparse.Namespace) -> int:
+    data = resources.files("hallsnap") / "data"
+    truth = json.loads((data / "demo_truth.json").read_text())
+    with resources.as_file(data) as folder:
+        argv = [
+            "snap",
+            str(folder / truth["map"]),
+            str(folder / truth["odometry"]),
+            "--start",
+            truth["start"],
+            "--heading",
+            str(truth["heading_deg"]),
+            "--readings",
+            str(folder / truth["readings"]),
+            "--value",
+            "temperature_c",
+            "--units",
+            "degC",
+            "--out",
+            str(args.out),
+        ]
+        snap_args = _parser().parse_args(argv)
+        done = _snap_and_write(snap_args)
+    _print_snap(done, "degC")
+    hmap, match, found = done.hmap, done.match, done.found
+    if found is not None and found.values is not None:
+        pieces, means = hallway_profile(hmap, found.located, found.values)
+        cold = pieces[np.argmin(means)].mean(axis=0)
+        spot = np.array([truth["cold_spot"]["x"], truth["cold_spot"]["y"]])
+        print(
+            f"the coldest metre of hallway is {np.hypot(*(cold - spot)):.1f} m from the "
+            f"draughty window at ({spot[0]:g}, {spot[1]:g}): see values.png"
+        )
+    ids = [hmap.ids[i] for i in match.result.intersections]
+    if ids == truth["intersections"]:
+        print(f"the path found is the known walk ({len(ids)} intersections)")
+        return 0
+    print("the path found differs from the known walk", file=sys.stderr)
+    return DEMO_MISMATCH
