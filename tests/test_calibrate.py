@@ -78,3 +78,21 @@ def test_drift_survives_rounds_without_turns(rng: np.random.Generator) -> None:
     odo = walk_odometry(hmap, ["A", "B"], rng=rng, noise=OdometryNoise(gyro_bias_rad_s=0.003))
     done = calibrate(odo, lambda o: snap_odometry(hmap, o, start_at_node(hmap, "A", 0.0)))
     assert done.calibration.drift_rad_s.value == pytest.approx(0.003, rel=0.1)
+
+
+def test_corrections_that_fit_worse_are_refused(rng: np.random.Generator) -> None:
+    hmap = toy_map("grid")
+    walk = ["00", "01", "11", "12", "02"]
+    odo = walk_odometry(hmap, walk, rng=rng, noise=OdometryNoise(motion_scale=1.05))
+    calls: list[int] = []
+
+    def snapper(o):  # type: ignore[no-untyped-def]
+        # the first snap is right; every corrected one is sent off from a wrong heading
+        calls.append(1)
+        heading = 0.0 if len(calls) == 1 else np.pi / 2
+        return snap_odometry(hmap, o, start_at_node(hmap, "00", heading), method="greedy")
+
+    done = calibrate(odo, snapper)
+    assert done.corrected.result.score > done.first.result.score
+    assert not done.accepted
+    assert done.match is done.first

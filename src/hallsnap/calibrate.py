@@ -262,19 +262,28 @@ class Calibrated:
     Attributes
     ----------
     match : PathMatch
-        The snap of the corrected log.
+        The snap of the corrected log (of the original, if the corrections were refused).
     calibration : Calibration
-        The corrections applied (to the original log).
+        The corrections that produced ``match`` from the original log.
     history : tuple of Calibration
         The estimate after each round, the first from the uncorrected snap.
     first : PathMatch
         The snap of the original log, to compare with.
+    corrected : PathMatch
+        The snap of the corrected log, kept or not.
+    accepted : bool
+        Whether the corrections were kept.  They are not when the corrected log fits the
+        map worse than the original (a higher score) or a scale is implausible (outside
+        0.5-2): then ``match`` is ``first``.  Long stretches off the map (rooms) snapped
+        onto corridors are the usual cause: they are fitted too.
     """
 
     match: PathMatch
     calibration: Calibration
     history: tuple[Calibration, ...]
     first: PathMatch
+    corrected: PathMatch
+    accepted: bool = True
 
 
 def calibrate(
@@ -299,17 +308,25 @@ def calibrate(
         ``tolerance`` rad/min) in a round.
     """
     first = snapper(odometry)
-    total = estimate_systematic(first)
-    history = [total]
+    applied = estimate_systematic(first)
+    history = [applied]
     match = first
     for _ in range(rounds):
-        match = snapper(correct(odometry, total))
+        match = snapper(correct(odometry, applied))
         more = estimate_systematic(match)
-        total = total.then(more)
-        history.append(total)
+        history.append(applied.then(more))
         if _settled(more, tolerance):
             break
-    return Calibrated(match, total, tuple(history), first)
+        applied = history[-1]
+    accepted = match.result.score <= first.result.score and _plausible(applied)
+    return Calibrated(
+        match if accepted else first, applied, tuple(history), first, match, accepted
+    )
+
+
+def _plausible(c: Calibration) -> bool:
+    scales = [c.motion_scale.value, c.turn_scale_left.value, c.turn_scale_right.value]
+    return all(0.5 <= v <= 2.0 for v in scales if np.isfinite(v))
 
 
 def _settled(more: Calibration, tolerance: float) -> bool:

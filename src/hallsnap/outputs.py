@@ -127,9 +127,10 @@ def alternative_dict(hmap: HallwayMap, ranked: Ranked) -> dict[str, object]:
 
 def calibration_dict(hmap: HallwayMap, calibrated: Calibrated) -> dict[str, object]:
     """The ``"calibration"`` section: the estimates, each round, and what changed."""
-    before, after = calibrated.first.result, calibrated.match.result
+    before, after = calibrated.first.result, calibrated.corrected.result
     return {
         **calibrated.calibration.as_dict(),
+        "accepted": calibrated.accepted,
         "rounds": [c.as_dict() for c in calibrated.history],
         "score_before": before.score,
         "score_after": after.score,

@@ -249,14 +249,21 @@ def _describe_calibration(hmap: HallwayMap, calibrated: Calibrated) -> str:
     def show(e: Estimate, scale: float = 1.0, digits: int = 3) -> str:
         return f"{e.value * scale:.{digits}f} +- {e.stderr * scale:.{digits}f}"
 
-    before, after = calibrated.first.result, calibrated.match.result
+    before, after = calibrated.first.result, calibrated.corrected.result
     changed = "changed" if before.intersections != after.intersections else "unchanged"
+    verdict = (
+        ""
+        if calibrated.accepted
+        else "; REFUSED: the corrected log fits the map "
+        "worse or a scale is implausible (rooms off the map?), the uncorrected path "
+        "is kept"
+    )
     return (
         f"calibration ({len(calibrated.history) - 1} rounds): motion scale "
         f"{show(c.motion_scale)}, turn scale left {show(c.turn_scale_left)} right "
         f"{show(c.turn_scale_right)}, heading drift "
         f"{show(c.drift_rad_s, float(np.degrees(60.0)), 2)} deg/min; score "
-        f"{before.score:.3f} -> {after.score:.3f}, path {changed}"
+        f"{before.score:.3f} -> {after.score:.3f}, path {changed}{verdict}"
     )
 
 
