@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.text import check_not_binary, first_non_number
 from hallsnap.io.textfmt import write_csv
 from hallsnap.odometry import Odometry, first_invalid
 
@@ -83,8 +84,7 @@ def _check_seconds(p: Path, t: NDArray[np.float64]) -> None:
 def _read_header(p: Path) -> str:
     with p.open("rb") as f:
         head = f.read(65536)
-    if b"\0" in head:
-        raise InputFileError(f"{p}: expected a text CSV file, got binary data")
+    check_not_binary(p, head, "a text CSV file")
     try:
         text = head.decode("utf-8-sig")
     except UnicodeDecodeError as err:
@@ -143,20 +143,10 @@ def _diagnose(
         fields = line.rstrip("\r\n").split(",")
         if len(fields) < ncols:
             return OdometryError(f"{p} line {number}: expected {ncols} fields, got {len(fields)}")
-        for name, k in zip(layout, usecols, strict=True):
-            if not _is_number(fields[k]):
-                return OdometryError(
-                    f"{p} line {number}: column {name}: expected a number, got {fields[k]!r}"
-                )
+        bad = first_non_number(p, number, fields, list(zip(layout, usecols, strict=True)))
+        if bad is not None:
+            return bad
     return None
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def _line_of_row(p: Path, row: int) -> int:

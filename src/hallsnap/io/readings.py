@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.text import check_not_binary
 from hallsnap.io.textfmt import format_csv
 from hallsnap.locate import Located, ReadingStatus
 from hallsnap.map import HallwayMap
@@ -118,8 +119,7 @@ def read_readings_csv(path: str | os.PathLike[str], *, time_column: str = "t") -
 
 def _decode(p: Path) -> str:
     data = p.read_bytes()
-    if b"\0" in data[:65536]:
-        raise InputFileError(f"{p}: expected a text CSV file, got binary data")
+    check_not_binary(p, data[:65536], "a text CSV file")
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
@@ -200,8 +200,8 @@ def _located_header(readings: Readings) -> list[str]:
 
 
 def _hallway_names(hmap: HallwayMap, located: Located) -> list[str]:
-    names = [f"{hmap.ids[a]}-{hmap.ids[b]}" for a, b in hmap.hallways.tolist()]
-    return [names[h] if h >= 0 else "" for h in located.hallway.tolist()]
+    names = np.array([f"{hmap.ids[a]}-{hmap.ids[b]}" for a, b in hmap.hallways.tolist()] + [""])
+    return list(names[located.hallway].tolist())  # -1 (no position) picks the last, ""
 
 
 def _numbers(values: NDArray[np.float64], decimals: int) -> list[str]:

@@ -33,9 +33,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.errors import InputFileError, OdometryError
+from hallsnap.errors import OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
 from hallsnap.io.poses import MAX_JITTER_S, Poses, repair_jitter, yaw_of_quaternion
+from hallsnap.io.text import check_not_binary, first_non_number
 from hallsnap.io.textfmt import CHUNK_ROWS, format_csv
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath
@@ -152,8 +153,7 @@ def _load(p: Path) -> NDArray[np.float64]:
 def _check_text(p: Path) -> None:
     with p.open("rb") as f:
         head = f.read(65536)
-    if b"\0" in head:
-        raise InputFileError(f"{p}: expected a text TUM trajectory file, got binary data")
+    check_not_binary(p, head, "a text TUM trajectory file")
 
 
 def _data_lines(p: Path) -> list[tuple[int, str]]:
@@ -175,20 +175,10 @@ def _diagnose(p: Path) -> OdometryError | None:
                 f"{p} line {number}: expected 8 numbers ({' '.join(COLUMNS)}), "
                 f"got {len(fields)} fields"
             )
-        for name, text in zip(COLUMNS, fields, strict=True):
-            if not _is_number(text):
-                return OdometryError(
-                    f"{p} line {number}: column {name}: expected a number, got {text!r}"
-                )
+        bad = first_non_number(p, number, fields, [(c, k) for k, c in enumerate(COLUMNS)])
+        if bad is not None:
+            return bad
     return None
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def _check_values(p: Path, data: NDArray[np.float64], lines: list[tuple[int, str]]) -> None:
