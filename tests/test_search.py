@@ -11,6 +11,8 @@ from hypothesis import strategies as st
 
 from conftest import TOY_WALKS, toy_map
 from hallsnap import HallwayMap, Segment, snap, snap_odometry, start_at_node, walk_odometry
+from hallsnap.search.beam import beam
+from hallsnap.search.metrics import relative_similarity
 from hallsnap.simulate import random_walk, walk_headings
 
 METHODS = ["greedy", "beam", "global"]
@@ -122,3 +124,16 @@ def test_an_unknown_start_is_found_when_the_shape_is_unique(seed: int) -> None:
     found = snap(office, segs, None, method="global")
     assert list(found.intersections) == walk
     assert found.start.node == walk[0]
+
+
+def test_beam_paths_are_distinct_when_starts_share_an_intersection() -> None:
+    # no start heading: one start per hallway at A, and every one of them may take every
+    # run leaving A; the beam still holds each intersection sequence once
+    hmap = toy_map("grid")
+    segs = [Segment(0, 10, 0, 0, 1, 0, 1), Segment(1, 10, 1.5, 1, 2, 1, 2)]
+    starts = start_at_node(hmap, "11")
+    assert len(starts) > 1
+    moves = hmap.moves()
+    found = beam(hmap, moves, segs, starts, relative_similarity, width=40, open_end=False)
+    paths = [tuple(p) for p, _, _ in found]
+    assert len(paths) == len(set(paths))

@@ -64,7 +64,8 @@ def beam(
         hr,
         open_end=open_end and len(segments) == 1,
     )
-    keep = _best(cost, width)
+    keep = _cheapest_per_move(first.move, cost)
+    keep = keep[_best(cost[keep], width)]
     score, state = cost[keep], space.arrive[first.move[keep]]
     history: list[tuple[NDArray[np.int64], NDArray[np.int64]]] = [(keep, first.move[keep])]
     for k in range(1, len(segments)):
@@ -84,6 +85,13 @@ def beam(
         score, state = total[keep], space.dest[t[keep]]
         history.append((parent[keep], space.move[t[keep]]))
     return [_backtrack(history, first.start, i, float(score[i])) for i in range(score.size)]
+
+
+def _cheapest_per_move(move: NDArray[np.int64], cost: NDArray[np.float64]) -> NDArray[np.int64]:
+    """One first move per run: several starts at one intersection share its runs."""
+    order = np.lexsort((np.arange(cost.size), cost, move))
+    first_of_run = np.r_[True, move[order][1:] != move[order][:-1]]
+    return np.sort(order[first_of_run]).astype(np.int64)
 
 
 def _best(values: NDArray[np.float64], width: int) -> NDArray[np.int64]:
