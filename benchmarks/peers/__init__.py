@@ -1,0 +1,1 @@
+"""Peers: other methods hallsnap is benchmarked against (not library API)."""
