@@ -53,6 +53,7 @@ def build_map(
     obstacle: Obstacle,
     *,
     clearance_m: float = 0.3,
+    hole_m2: float = 1.0,
     collinear_tol_m: float = 0.5,
     name: str = "",
 ) -> HallwayMap:
@@ -66,6 +67,10 @@ def build_map(
         What a hallway may not cross: walls, or occupied and unknown grid cells.
     clearance_m : float, keyword-only
         Room a line of sight keeps from walls on either side.
+    hole_m2 : float, keyword-only
+        Grids only: islands of occupied or unknown cells of at most this area (m²) inside
+        free space are clutter (people, furniture, noise) and do not block sight; see
+        :meth:`OccupancyGrid.with_small_holes_filled`.
     collinear_tol_m : float, keyword-only
         A point this close to the line between two others splits it.
     name : str, keyword-only
@@ -99,6 +104,8 @@ def build_map(
         raise FloorPlanError(f"clearance_m: expected a non-negative number, got {clearance_m}")
     xy = np.array([(p.x_m, p.y_m) for p in points], dtype=np.float64)
     ids = [p.id for p in points]
+    if isinstance(obstacle, OccupancyGrid):
+        obstacle = obstacle.with_small_holes_filled(hole_m2)
     sees = visible_pairs(xy, obstacle, clearance_m=clearance_m, ids=ids)
     pairs = _adjacent(xy, sees, collinear_tol_m)
     if not pairs:

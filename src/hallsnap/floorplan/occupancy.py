@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage  # type: ignore[import-untyped]
 
 from hallsnap.errors import InputFileError, MissingExtraError
 from hallsnap.floorplan.errors import FloorPlanError
@@ -98,8 +99,13 @@ class OccupancyGrid:
         """Cells a line of sight may not cross: occupied or unknown."""
         return ~self.free
 
-    def pixel_to_world(self, rows: IntArray, cols: IntArray) -> FloatArray:
-        """Centres of cells ``(rows[k], cols[k])`` in the map frame, shape (k, 2)."""
+    def pixel_to_world(
+        self, rows: IntArray | FloatArray, cols: IntArray | FloatArray
+    ) -> FloatArray:
+        """Centres of cells ``(rows[k], cols[k])`` in the map frame, shape (k, 2).
+
+        Fractional rows and columns give points between cell centres.
+        """
         u = (np.asarray(cols, dtype=np.float64) + 0.5) * self.resolution_m
         v = (self.shape[0] - np.asarray(rows, dtype=np.float64) - 0.5) * self.resolution_m
         x0, y0, yaw = self.origin
@@ -123,6 +129,34 @@ class OccupancyGrid:
     def contains(self, rows: IntArray, cols: IntArray) -> BoolArray:
         """Whether cells ``(rows, cols)`` lie on the grid."""
         return (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+
+    def with_small_holes_filled(self, max_m2: float) -> OccupancyGrid:
+        """A copy in which small islands of blocked cells inside free space are free.
+
+        An island is a connected (4-neighbour) group of occupied or unknown cells that does
+        not touch the grid's border; one of at most ``max_m2`` square metres is clutter
+        (people and furniture seen in the scans, sensor noise, unobserved specks), not a
+        wall.
+
+        Examples
+        --------
+        >>> free = np.ones((5, 5), bool); free[2, 2] = False
+        >>> grid = OccupancyGrid(~free, free, 0.1, (0.0, 0.0, 0.0))
+        >>> bool(grid.with_small_holes_filled(0.01).free[2, 2])
+        True
+        >>> bool(grid.with_small_holes_filled(0.001).free[2, 2])
+        False
+        """
+        holes, count = ndimage.label(~self.free)
+        sizes = np.bincount(holes.ravel(), minlength=count + 1) * self.resolution_m**2
+        small = sizes <= max_m2 + 1e-12
+        small[0] = False
+        border = np.concatenate([holes[0], holes[-1], holes[:, 0], holes[:, -1]])
+        small[np.unique(border)] = False
+        fill = small[holes]
+        return OccupancyGrid(
+            self.occupied & ~fill, self.free | fill, self.resolution_m, self.origin
+        )
 
 
 def read_occupancy(path: str | os.PathLike[str]) -> OccupancyGrid:

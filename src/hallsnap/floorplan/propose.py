@@ -8,7 +8,12 @@ pixels.  Branches that end within ``min_stub_m`` of a junction are pruned (they 
 the wobble of a corridor's width, not corridors), and pruning repeats until none is left.
 Junctions, dead ends and the corners of each branch (the vertices that
 :func:`skimage.measure.approximate_polygon` keeps at ``corner_tol_m``) are proposed,
-and proposals within ``merge_m`` of each other are merged into one.
+and so are the crossings of the centre lines of straight corridor runs (long straight
+pieces of skeleton chained through doors and slight bends, see
+:mod:`hallsnap.floorplan.runs`): the skeleton itself places junctions off the centre
+line and cuts the corner of a wide turn (a lobby) with a diagonal, metres from the
+corner.  Proposals within ``merge_m`` of each other are merged into one, placed at the
+best-supported run crossing among them if there is one.
 
 The points are meant to be looked at, edited by hand and passed to
 :func:`hallsnap.floorplan.build_map`.
@@ -16,6 +21,7 @@ The points are meant to be looked at, edited by hand and passed to
 
 from __future__ import annotations
 
+from collections.abc import Hashable
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +32,7 @@ from hallsnap.errors import MissingExtraError
 from hallsnap.floorplan.errors import FloorPlanError
 from hallsnap.floorplan.occupancy import OccupancyGrid
 from hallsnap.floorplan.points import MarkedPoint
+from hallsnap.floorplan.runs import run_crossings, straight_runs
 
 __all__ = ["propose_points"]
 
@@ -50,6 +57,8 @@ def propose_points(
     min_stub_m: float = 2.5,
     corner_tol_m: float = 1.0,
     merge_m: float = 2.0,
+    min_run_m: float = 4.0,
+    reach_m: float = 6.0,
 ) -> list[MarkedPoint]:
     """Suggest intersection points: skeleton junctions, corners and dead ends.
 
@@ -64,6 +73,11 @@ def propose_points(
         A branch bending more than this off a straight line gets a corner.
     merge_m : float, keyword-only
         Proposals closer than this become one.
+    min_run_m, reach_m : float, keyword-only
+        Straight corridor runs at least ``min_run_m`` long whose centre lines cross at
+        most ``reach_m`` beyond both, in sight of both, propose their crossing (see
+        :mod:`hallsnap.floorplan.runs`); it takes the place of skeleton points merged
+        with it.
 
     Returns
     -------
@@ -100,9 +114,15 @@ def propose_points(
         raise FloorPlanError("occupancy grid: no free space left to propose points in")
     skel = np.asarray(skeletonize(free), dtype=np.bool_)  # type: ignore[no-untyped-call]
     skel = _pruned(skel, round(min_stub_m / res), skeletonize)
-    found = _nodes_and_corners(skel, max(1.0, corner_tol_m / res))
-    merged = _merge(found, merge_m / res, skel)
-    xy = grid.pixel_to_world(merged[:, 0].astype(np.int64), merged[:, 1].astype(np.int64))
+    found = _nodes_and_corners(
+        skel,
+        free,
+        tol_px=max(1.0, corner_tol_m / res),
+        run_px=min_run_m / res,
+        reach_px=reach_m / res,
+    )
+    merged = _merge(found, merge_m / res, skel, free)
+    xy = grid.pixel_to_world(merged[:, 0], merged[:, 1])
     kinds = [list(KIND_RANK)[int(k)] for k in merged[:, 2]]
     order = np.lexsort((xy[:, 0], -np.round(xy[:, 1], 1)))
     return [
@@ -198,29 +218,67 @@ def _pruned(skel: BoolArray, min_len: int, skeletonize: object) -> BoolArray:
     return skel
 
 
-def _nodes_and_corners(skel: BoolArray, tol_px: float) -> NDArray[np.float64]:
-    """Rows ``(row, col, kind rank)`` of junctions, dead ends and branch corners."""
-    from skimage.measure import approximate_polygon
+def _nodes_and_corners(
+    skel: BoolArray, free: BoolArray, *, tol_px: float, run_px: float, reach_px: float
+) -> NDArray[np.float64]:
+    """Rows ``(row, col, kind rank, support)`` of junctions, dead ends and corners.
 
+    Skeleton nodes and the bends of its branches have ``support`` 0; the crossings of
+    straight corridor runs (:func:`~hallsnap.floorplan.runs.run_crossings`) have the
+    length of the shorter run (pixels).
+    """
     branches, nodes, deg = _branches(skel)
-    found: list[tuple[float, float, int]] = []
+    found: list[tuple[float, float, int, float]] = []
     for label in range(1, int(nodes.max()) + 1):
         cells = np.argwhere(nodes == label)
         if cells.size == 0:
             continue
         kind = "dead end" if (deg[cells[:, 0], cells[:, 1]] <= 1).all() else "junction"
         r, c = cells.mean(axis=0)
-        found.append((float(r), float(c), KIND_RANK[kind]))
-    for br in branches:
-        simple = approximate_polygon(  # type: ignore[no-untyped-call]
-            br.pixels.astype(np.float64), tolerance=tol_px
-        )
-        found.extend((float(r), float(c), KIND_RANK["corner"]) for r, c in simple[1:-1])
-    return np.array(found, dtype=np.float64).reshape(-1, 3)
+        found.append((float(r), float(c), KIND_RANK[kind], 0))
+    pieces: list[IntArray] = []
+    ends: list[tuple[Hashable, Hashable]] = []
+    for k, br in enumerate(branches):
+        bends = _bends(br.pixels, tol_px)
+        found.extend((float(r), float(c), KIND_RANK["corner"], 0) for r, c in br.pixels[bends])
+        idx = [0, *bends, len(br.pixels) - 1]
+        sites: list[Hashable] = [("node", br.a), *(("bend", k, j) for j in bends), ("node", br.b)]
+        for n in range(len(idx) - 1):
+            pieces.append(br.pixels[idx[n] : idx[n + 1] + 1])
+            ends.append((sites[n], sites[n + 1]))
+    runs = straight_runs(pieces, ends)
+    for x in run_crossings(runs, free, min_len_px=run_px, reach_px=reach_px):
+        rank = KIND_RANK["junction" if x.inside else "corner"]
+        found.append((float(x.point[0]), float(x.point[1]), rank, x.support_px))
+    return np.array(found, dtype=np.float64).reshape(-1, 4)
 
 
-def _merge(found: NDArray[np.float64], merge_px: float, skel: BoolArray) -> NDArray[np.float64]:
-    """Merge proposals closer than ``merge_px`` (single linkage), keeping the best kind."""
+def _bends(pixels: IntArray, tol_px: float) -> list[int]:
+    """Indices of a branch's bends: the inner vertices of its polygonal approximation."""
+    from skimage.measure import approximate_polygon
+
+    simple = approximate_polygon(  # type: ignore[no-untyped-call]
+        pixels.astype(np.float64), tolerance=tol_px
+    )
+    out: list[int] = []
+    start = 1
+    for r, c in simple[1:-1].tolist():
+        hits = np.flatnonzero((pixels[start:-1, 0] == r) & (pixels[start:-1, 1] == c))
+        if hits.size:
+            out.append(start + int(hits[0]))
+            start = out[-1] + 1
+    return out
+
+
+def _merge(
+    found: NDArray[np.float64], merge_px: float, skel: BoolArray, free: BoolArray
+) -> NDArray[np.float64]:
+    """Merge proposals closer than ``merge_px`` (single linkage), keeping the best kind.
+
+    A merged point is placed at its best-supported run crossing if it has one, else at
+    the mean of its best-kind members (the skeleton pixel nearest to that mean if the
+    mean is not free).
+    """
     n = len(found)
     parent = list(range(n))
 
@@ -240,8 +298,12 @@ def _merge(found: NDArray[np.float64], merge_px: float, skel: BoolArray) -> NDAr
     out = []
     for members in groups.values():
         rows = found[members]
-        best = rows[rows[:, 2] == rows[:, 2].min()]
+        kind = rows[:, 2].min()
+        best = rows[rows[:, 2] == kind]
         centre = best[:, :2].mean(axis=0)
-        nearest = on_skel[np.argmin(np.hypot(*(on_skel - centre).T))]
-        out.append((round(nearest[0]), round(nearest[1]), best[0, 2]))
+        if rows[:, 3].any():
+            centre = rows[np.argmax(rows[:, 3]), :2]
+        if not free[round(centre[0]), round(centre[1])]:
+            centre = on_skel[np.argmin(np.hypot(*(on_skel - centre).T))]
+        out.append((float(centre[0]), float(centre[1]), kind))
     return np.array(out, dtype=np.float64).reshape(-1, 3)
