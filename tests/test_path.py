@@ -4,7 +4,16 @@ import numpy as np
 import pytest
 
 from conftest import toy_map
-from hallsnap import Odometry, place_samples, snap, snap_odometry, start_at_node, walk_odometry
+from hallsnap import (
+    HallwayMap,
+    Odometry,
+    Segment,
+    place_samples,
+    snap,
+    snap_odometry,
+    start_at_node,
+    walk_odometry,
+)
 from hallsnap.segment import segment_turns
 
 
@@ -52,3 +61,21 @@ def test_open_end_places_the_last_samples_by_the_scale_of_the_others() -> None:
     assert path.y[-1] == pytest.approx(10.0)
     closed = place_samples(hmap, odo, result)
     assert closed.y[-1] == pytest.approx(15.0)
+
+
+def test_manoeuvring_within_a_segment_does_not_stretch_the_rest() -> None:
+    # 5 m of zigzag (heading +-40 degrees, 6.5 m of travel), then 5 m straight, along a
+    # 10 m hallway: the end of the zigzag is 5 m along, not 6.5 / 11.5 of the way
+    hmap = HallwayMap.from_records([("A", 0, 0), ("B", 10, 0)], [("A", "B")])
+    zig = np.radians(40.0)
+    leg = 2.5 / 4 / np.cos(zig)  # four zigzags of two legs each make 5 m forward
+    dm = [0.0] + [0.0, leg, 0.0, leg, 0.0] * 4 + [1.0] * 5
+    dr = [0.0] + [zig, 0.0, -2 * zig, 0.0, zig] * 4 + [0.0] * 5
+    odo = Odometry(np.arange(len(dm), dtype=float), np.array(dm), np.array(dr))
+    segment = Segment(0, float(np.sum(dm)), 0.0, 0, len(odo), 0.0, float(odo.t[-1]))
+    result = snap(hmap, [segment], start_at_node(hmap, "A", 0.0))
+    path = place_samples(hmap, odo, result)
+    end_of_zigzag = 1 + 5 * 4 - 1
+    assert path.x[end_of_zigzag] == pytest.approx(5.0)
+    assert path.x[-1] == pytest.approx(10.0)
+    assert np.all(np.diff(path.x[end_of_zigzag:]) == pytest.approx(1.0))

@@ -35,9 +35,10 @@ def test_snapping_beats_dead_reckoning_on_the_real_log(aces) -> None:  # type: i
     snapped = errors(gt, run.path.t, run.path.x, run.path.y)
     x, y, _ = odo.dead_reckon(*gt[0, 1:])
     dead = errors(gt, odo.t, x, y)
-    # measured: snapped median 0.45 m, 88 % within 2 m; dead reckoning 10.3 m, 10 %
-    assert np.median(snapped) < 1.0
-    assert np.mean(snapped <= 2.0) >= 0.85
+    # measured: snapped median 0.33 m, 97.5 % within 2 m (0.45 m, 88 % when samples were
+    # placed by travel, not progress along the chord); dead reckoning 10.3 m, 10 %
+    assert np.median(snapped) < 0.5
+    assert np.mean(snapped <= 2.0) >= 0.95
     assert np.median(dead) > 5.0
     assert np.mean(dead <= 2.0) < 0.2
 

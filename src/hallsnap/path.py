@@ -1,10 +1,13 @@
 """A time-stamped pose on the map for every odometry sample.
 
 A snapped segment says which straight run the device followed, not where it was at each
-instant.  Each sample is placed along its segment's run in proportion to the forward
-motion travelled so far within the segment (clipped to the run), so samples taken while
-turning sit at the intersection, and a stop stays in place.  The heading is the direction
-of the hallway the sample lies on.
+instant.  Each sample is placed along its segment's run in proportion to its progress
+within the segment: its dead-reckoned displacement from where the segment begins,
+projected onto the segment's chord (the straight line from its first to its last
+dead-reckoned position), clipped to the run.  So samples taken while turning sit at the
+intersection, a stop stays in place, and manoeuvring or wobble in one part of a segment
+(travel that gets the device nowhere along the hallway) does not stretch the rest.  The
+heading is the direction of the hallway the sample lies on.
 
 All segments' runs are joined into one polyline with a running arc length, so the
 placement is a single vectorised interpolation over the whole log.
@@ -70,8 +73,8 @@ def place_samples(
     result : SnapResult
     open_end : bool, keyword-only
         The last segment may stop short of its run: its samples are placed by their
-        odometry distance, scaled by the median ``hM / dM`` of the other segments,
-        instead of being stretched over the whole run.
+        progress, scaled by the median ratio of run length to chord of the other
+        segments, instead of being stretched over the whole run.
 
     Returns
     -------
@@ -120,24 +123,33 @@ def _polyline(
 
 
 def _fractions(odometry: Odometry, result: SnapResult, *, open_end: bool) -> FloatArray:
-    """How far along its run each sample is, in [0, 1]."""
-    after = np.cumsum(odometry.dm)  # motion up to and including each sample
+    """How far along its run each sample is, in [0, 1]: progress over the chord."""
     first = np.array([s.segment.i_start for s in result.segments])
-    total = np.array([s.segment.length_m for s in result.segments])
     counts = np.diff(np.append(first, len(odometry)))
-    within = after - np.repeat(after[first] - odometry.dm[first], counts)
-    # a segment driven backwards has negative travel and negative progress alike
-    denom = np.repeat(np.where(np.abs(total) > 1e-9, total, np.inf), counts)
-    fraction = np.clip(within / denom, 0.0, 1.0)
+    progress, chord = _progress(odometry, first, counts)
+    denom = np.repeat(np.where(chord > 1e-9, chord, np.inf), counts)
+    fraction = np.clip(progress / denom, 0.0, 1.0)
     if open_end and len(result.segments) > 1:
         last = result.segments[-1]
         ratios = [
-            s.hm_m / abs(s.segment.length_m)
-            for s in result.segments[:-1]
-            if abs(s.segment.length_m) > 1e-9
+            s.hm_m / c for s, c in zip(result.segments[:-1], chord[:-1], strict=True) if c > 1e-9
         ]
         scale = float(np.median(ratios)) if ratios else 1.0
         sl = slice(last.segment.i_start, last.segment.i_end)
-        forward = 1.0 if last.segment.length_m >= 0 else -1.0  # backing up: progress < 0
-        fraction[sl] = np.clip(within[sl] * forward * scale / last.hm_m, 0.0, 1.0)
+        fraction[sl] = np.clip(progress[sl] * scale / last.hm_m, 0.0, 1.0)
     return np.asarray(fraction, dtype=np.float64)
+
+
+def _progress(
+    odometry: Odometry, first: NDArray[np.int64], counts: NDArray[np.int64]
+) -> tuple[FloatArray, FloatArray]:
+    """Each sample's dead-reckoned progress along its segment's chord, and the chords."""
+    x, y, _ = odometry.dead_reckon(0.0, 0.0, 0.0)
+    bx, by = np.r_[0.0, x][first], np.r_[0.0, y][first]  # where each segment begins
+    last = np.append(first[1:], len(odometry)) - 1
+    cx, cy = x[last] - bx, y[last] - by
+    chord = np.hypot(cx, cy)
+    ux, uy = cx / np.maximum(chord, 1e-12), cy / np.maximum(chord, 1e-12)
+    rep = np.repeat(np.arange(first.size), counts)
+    progress = (x - bx[rep]) * ux[rep] + (y - by[rep]) * uy[rep]
+    return progress, chord
