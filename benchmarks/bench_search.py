@@ -8,18 +8,30 @@
 
 Segments follow the paper's simulation (one per hallway, motion +-10 %, rotation
 +-0.3 rad, seeded).  Run from the repository root: ``python benchmarks/bench_search.py``.
+Each global figure is the whole ``snap`` call, first in the process (numba loaded from its
+disk cache) and again (warm); the search alone (``viterbi``) is shown with the compiled
+step and with the numpy one.  ``--cold`` compiles numba afresh into an empty cache, to
+time the very first call in a new environment.
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from hallsnap import HallwayMap, Segment, snap, start_at_node
+from hallsnap import HallwayMap, Segment, Start, snap, start_at_node
 from hallsnap.io import read_map
+from hallsnap.search import default_metric, longest_run_m
+from hallsnap.search.kernels import compiled_available
+from hallsnap.search.metrics import resolve_metric
+from hallsnap.search.states import StateSpace
+from hallsnap.search.viterbi import viterbi
 from hallsnap.simulate import random_walk, walk_headings
 
 
@@ -46,21 +58,51 @@ def timed(label: str, run, count: int | None = None) -> float:  # type: ignore[n
     result = run()
     s = time.perf_counter() - t0
     rate = f", {count / s:,.0f} segments/s" if count else ""
-    print(f"{label}: {s:.3f} s{rate}; score {result.score:.2f}")
+    score = f"; score {result.score:.2f}" if hasattr(result, "score") else ""
+    print(f"{label}: {s:.3f} s{rate}{score}")
     return s
 
 
+def parts(hmap: HallwayMap, segs: list[Segment], starts: tuple[Start, ...] | None) -> None:
+    """Where the time of one global ``snap`` goes, and the search on numba and on numpy."""
+    t0 = time.perf_counter()
+    moves = hmap.moves(max_length_m=longest_run_m(segs))
+    t1 = time.perf_counter()
+    space = StateSpace.of(hmap, moves)
+    t2 = time.perf_counter()
+    print(f"  map.moves {t1 - t0:.3f} s, StateSpace.of {t2 - t1:.3f} s")
+    metric = resolve_metric(default_metric("global", None))[1]
+    where = [None] if starts is None else list(starts)
+
+    def search(compiled: bool) -> Callable[[], object]:
+        return lambda: viterbi(
+            hmap, moves, segs, where, metric, open_end=False, space=space, compiled=compiled
+        )
+
+    for compiled in [True, False] if compiled_available() else [False]:
+        name = "numba" if compiled else "numpy"
+        timed(f"  the search alone ({name})", search(compiled), len(segs))
+
+
 def main() -> int:
+    if "--cold" in sys.argv:
+        os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="hallsnap-numba-")
+    t0 = time.perf_counter()
+    have = compiled_available()
+    took = time.perf_counter() - t0
+    print(f"numba: {'yes' if have else 'no (numpy step)'}, {took:.3f} s to import")
     rng = np.random.default_rng(1)
     small = grid(7)
     walk = random_walk(small, 100_000, rng=rng, start="0_0")
     segs = segments(small, walk, rng)
     starts = start_at_node(small, "0_0", float(walk_headings(small, walk)[0]))
-    timed(
-        "global, 7x7 grid, 100,000 segments",
-        lambda: snap(small, segs, starts, method="global"),
-        len(segs),
-    )
+    for when in ("first call", "warm"):
+        timed(
+            f"global, 7x7 grid, 100,000 segments ({when})",
+            lambda: snap(small, segs, starts, method="global"),
+            len(segs),
+        )
+    parts(small, segs, starts)
     timed("beam K=5, same", lambda: snap(small, segs, starts, method="beam"), len(segs))
     timed("greedy, same", lambda: snap(small, segs, starts, method="greedy"), len(segs))
 
@@ -73,6 +115,7 @@ def main() -> int:
         lambda: snap(big, segs, starts, method="global"),
         len(segs),
     )
+    parts(big, segs, starts)
 
     office = read_map(Path(__file__).resolve().parents[1] / "src/hallsnap/data/office.json")
     walk = random_walk(office, 20, rng=rng)
@@ -81,6 +124,7 @@ def main() -> int:
         "global from an unknown start, office map, 20 segments",
         lambda: snap(office, segs, None, method="global"),
     )
+    parts(office, segs, None)
     return 0
 
 

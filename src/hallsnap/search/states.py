@@ -55,6 +55,11 @@ class StateSpace:
     src_order, src_offsets : ndarray of int
         The transitions grouped by ``src``: ``src_order[src_offsets[s]:src_offsets[s+1]]``.
     n_states : int
+    kind : ndarray of int, shape (t,)
+        Each transition's kind: transitions of one kind have the same ``hm_m`` and
+        ``hr_rad`` (bit for bit), so they cost the same for any segment.
+    kind_hm_m, kind_hr_rad : ndarray, shape (kinds,)
+        The length and rotation of each kind.
     """
 
     arrive: IntArray
@@ -70,15 +75,16 @@ class StateSpace:
     src_order: IntArray
     src_offsets: IntArray
     n_states: int
+    kind: IntArray
+    kind_hm_m: FloatArray
+    kind_hr_rad: FloatArray
 
     @classmethod
     def of(cls, hmap: HallwayMap, moves: Moves) -> StateSpace:
         """Build the state space of ``hmap`` with its straight runs ``moves``."""
         edges = hmap.hallways
         n_states = 2 * edges.shape[0]
-        code = {(int(a), int(b)): 2 * h for h, (a, b) in enumerate(edges.tolist())}
-        code.update({(int(b), int(a)): 2 * h + 1 for h, (a, b) in enumerate(edges.tolist())})
-        arrive = np.array([code[c[-2], c[-1]] for c in moves.nodes], dtype=np.int64)
+        arrive = _arrival_states(hmap, moves)
         head = np.where(
             np.arange(n_states) % 2 == 0,
             edges[np.arange(n_states) // 2, 1],
@@ -93,15 +99,18 @@ class StateSpace:
         dest = arrive[move]
         hr = wrap_angle(moves.heading_out_rad[move] - heading[src])
         starts = np.flatnonzero(np.r_[True, dest[1:] != dest[:-1]])
-        src_order = np.lexsort((move, src))  # by state, then in the order of the moves
+        src_order = np.empty_like(order)  # by state, then in the order of the moves
+        src_order[order] = np.arange(order.size)
         src_offsets = np.searchsorted(src[src_order], np.arange(n_states + 1))
         group = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, dest.size]))
+        hm = moves.length_m[move]
+        kind, first_of_kind = _kinds(hm, hr)
         return cls(
             arrive,
             src,
             move,
             dest,
-            moves.length_m[move],
+            hm,
             hr,
             starts,
             dest[starts],
@@ -110,7 +119,31 @@ class StateSpace:
             src_order,
             src_offsets.astype(np.int64),
             n_states,
+            kind,
+            hm[first_of_kind],
+            hr[first_of_kind],
         )
+
+
+def _arrival_states(hmap: HallwayMap, moves: Moves) -> IntArray:
+    """The state each move arrives in: ``2 h`` along hallway ``h``, ``2 h + 1`` against it."""
+    n, edges = len(hmap), hmap.hallways.astype(np.int64)
+    key = np.r_[edges[:, 0] * n + edges[:, 1], edges[:, 1] * n + edges[:, 0]]
+    state = np.r_[2 * np.arange(edges.shape[0]), 2 * np.arange(edges.shape[0]) + 1]
+    order = np.argsort(key)
+    before = np.fromiter((c[-2] for c in moves.nodes), dtype=np.int64, count=len(moves))
+    at = np.searchsorted(key[order], before * n + moves.end)
+    return np.asarray(state[order][at], dtype=np.int64)
+
+
+def _kinds(hm: FloatArray, hr: FloatArray) -> tuple[IntArray, IntArray]:
+    """Each transition's kind (equal bits of ``hm`` and ``hr``), and one transition of each."""
+    a, b = hm.view(np.int64), hr.view(np.int64)
+    order = np.lexsort((b, a))
+    new = np.r_[True, (a[order][1:] != a[order][:-1]) | (b[order][1:] != b[order][:-1])]
+    kind = np.empty(hm.size, dtype=np.int64)
+    kind[order] = np.cumsum(new) - 1
+    return kind, order[new].astype(np.int64)
 
 
 def _padded_groups(dest: IntArray, starts: IntArray, n_states: int) -> IntArray:
