@@ -35,81 +35,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
+from real_data import DATA, LOGS, Log, load_log  # next to this script
 
 import hallsnap
 from hallsnap.calibrate import Calibrated, Estimate, calibrate
 from hallsnap.evaluate import Evaluation, evaluate
-from hallsnap.io import read_map
-
-ROOT = Path(__file__).resolve().parent.parent
-LOGS = ("aces", "intel", "fr079")
-ON_CORRIDOR_M = 1.5
-
-FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class Log:
-    """A real log, trimmed to the first ground-truth time, with its map and ground truth.
-
-    Attributes
-    ----------
-    name : str
-    hmap : HallwayMap
-    odometry : Odometry
-        Increments from the last sample at or before the first ground-truth time.
-    raw : ndarray, shape (n, 4)
-        The same samples as logged poses: ``t, x, y, theta``.
-    gt : ndarray, shape (k, 4)
-        Ground-truth keyframes: ``t, x, y, theta``.
-    """
-
-    name: str
-    hmap: hallsnap.HallwayMap
-    odometry: hallsnap.Odometry
-    raw: FloatArray
-    gt: FloatArray
-
-
-def load_csv(path: Path) -> FloatArray:
-    """Read a ``t,x,y,theta`` CSV with a header line.
-
-    Parameters
-    ----------
-    path : Path
-
-    Returns
-    -------
-    ndarray, shape (n, 4)
-    """
-    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-
-
-def load_log(name: str, data: Path) -> Log:
-    """Load a log, its map and ground truth, trimmed as in ``examples/<name>/README.md``.
-
-    Parameters
-    ----------
-    name : str
-        One of :data:`LOGS`.
-    data : Path
-        The folder holding ``intel/`` and ``fr079/`` (aces comes from ``tests/data``).
-
-    Returns
-    -------
-    Log
-    """
-    folder = ROOT / "tests" / "data" / "aces" if name == "aces" else data / name
-    hmap = read_map(ROOT / "examples" / name / "map.json")
-    gt, raw = load_csv(folder / "groundtruth.csv"), load_csv(folder / "odometry.csv")
-    first = max(int(np.searchsorted(raw[:, 0], gt[0, 0], side="right")) - 1, 0)
-    raw = raw[first:]
-    return Log(name, hmap, hallsnap.Odometry.from_poses(*raw.T), raw, gt)
 
 
 def reference(raw: np.ndarray, gt: np.ndarray) -> dict[str, float]:
@@ -154,24 +88,8 @@ def reference(raw: np.ndarray, gt: np.ndarray) -> dict[str, float]:
 
 
 def off_map(log: Log) -> NDArray[np.bool_]:
-    """Which ground-truth keyframes are off the map.
-
-    Off the map is more than :data:`ON_CORRIDOR_M` from every hallway (in a room).
-
-    Parameters
-    ----------
-    log : Log
-
-    Returns
-    -------
-    ndarray of bool, shape (k,)
-    """
-    a = log.hmap.xy_m[log.hmap.hallways[:, 0]]
-    d = log.hmap.xy_m[log.hmap.hallways[:, 1]] - a
-    p = log.gt[:, None, 1:3] - a[None]
-    s = np.clip(np.sum(p * d, axis=2) / np.maximum(np.sum(d * d, axis=1), 1e-12), 0, 1)
-    dist = np.min(np.hypot(*np.moveaxis(p - s[..., None] * d, 2, 0)), axis=1)
-    off: NDArray[np.bool_] = dist > ON_CORRIDOR_M
+    """Which ground-truth keyframes are off the map (in a room): not on a corridor."""
+    off: NDArray[np.bool_] = ~log.on_corridor
     return off
 
 
@@ -303,7 +221,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     """
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--logs", default=",".join(LOGS), help="comma-separated, of " + ",".join(LOGS))
-    ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data" / "real")
+    ap.add_argument("--data", type=Path, default=DATA)
     args = ap.parse_args(argv)
     args.logs = [s for s in args.logs.split(",") if s]
     unknown = sorted(set(args.logs) - set(LOGS))

@@ -7,8 +7,9 @@ Run from the repository root::
 
 Logs (Radish, Kümmerle et al. 2009; see each ``SOURCE.md``) and their hand-marked corridor
 maps ``examples/<log>/map.json``: aces from ``tests/data/aces/``, intel and fr079 from
-``--data`` (default ``/work/shared/data/real``), each ``odometry.csv`` (raw ``t,x,y,theta``
-poses) and ``groundtruth.csv`` (SLAM-corrected keyframes, same frame as the map, same clock).
+``--data`` (default ``../shared/data/real`` next to the repository), each
+``odometry.csv`` (raw ``t,x,y,theta`` poses) and ``groundtruth.csv`` (SLAM-corrected
+keyframes, same frame as the map, same clock).
 
 As in ``examples/*/README.md``: the odometry is trimmed to start at the last sample at or
 before the first ground-truth time, turned into increments with
@@ -41,36 +42,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
 import hallsnap
 from hallsnap.evaluate import evaluate
-from hallsnap.io import read_map
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peers.particle_filter import (  # the peers live next to this script
     FilterConfig,
-    distance_to_hallways,
-    hallway_segments,
     run_particle_filter,
 )
-
-ROOT = Path(__file__).resolve().parent.parent
-LOGS = ("aces", "intel", "fr079")
-ON_CORRIDOR_M = 1.5
-
-FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class Log:
-    """A real log, trimmed, with its map and ground truth."""
-
-    name: str
-    hmap: hallsnap.HallwayMap
-    odometry: hallsnap.Odometry
-    gt: FloatArray  # (k, 4): t, x, y, theta
-    on_corridor: NDArray[np.bool_]  # (k,)
+from real_data import DATA, LOGS, FloatArray, Log, load_log  # next to this script
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,22 +61,6 @@ class Score:
     within_2m: float
     within_2m_corridor: float
     time_s: float
-
-
-def load_csv(path: Path) -> FloatArray:
-    """A ``t,x,y,theta`` CSV as an (n, 4) array."""
-    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-
-
-def load_log(name: str, data: Path) -> Log:
-    folder = ROOT / "tests" / "data" / "aces" if name == "aces" else data / name
-    hmap = read_map(ROOT / "examples" / name / "map.json")
-    gt, raw = load_csv(folder / "groundtruth.csv"), load_csv(folder / "odometry.csv")
-    first = max(int(np.searchsorted(raw[:, 0], gt[0, 0], side="right")) - 1, 0)
-    odometry = hallsnap.Odometry.from_poses(*raw[first:].T)
-    a, d = hallway_segments(hmap)
-    near = distance_to_hallways(gt[:, 1], gt[:, 2], a, d) <= ON_CORRIDOR_M
-    return Log(name, hmap, odometry, gt, near)
 
 
 def score(log: Log, t: FloatArray, x: FloatArray, y: FloatArray, time_s: float) -> Score:
@@ -155,7 +120,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--particles", type=int, default=FilterConfig().n_particles)
     ap.add_argument("--seeds", default="0,1,2", help="comma-separated PF seeds")
     ap.add_argument("--repeat", type=int, default=3, help="timed hallsnap calls (median)")
-    ap.add_argument("--data", type=Path, default=Path("/work/shared/data/real"))
+    ap.add_argument("--data", type=Path, default=DATA)
     args = ap.parse_args(argv)
     args.logs = [s for s in args.logs.split(",") if s]
     unknown = sorted(set(args.logs) - set(LOGS))
