@@ -72,12 +72,26 @@ def within_2m(hmap: HallwayMap) -> float:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="built map: 30 % of keyframes within 2 m against 88 % on the hand-marked map; "
-    "door junctions off the corridor line break straight runs, stubs beyond corners "
-    "absorb odometry length error (issue 7, open)",
+    reason="built map: 24 % of keyframes within 2 m against 97.5 % on the hand-marked map "
+    "(97 % with the hand-marked map's segmentation, 44-degree turns merged within 5.5 m): "
+    "its 2 m door hallways and 12-degree bends make snap_odometry's map-derived defaults "
+    "(1 m merge, 23-degree turns) cut the log into 25 segments instead of 10 (issue 7, open)",
 )
 def test_snapping_on_the_built_map_scores_within_5_points_of_the_hand_marked(
     maps: tuple[HallwayMap, HallwayMap],
 ) -> None:
     hand, built = maps
     assert within_2m(built) >= within_2m(hand) - 0.05
+
+
+def test_the_east_corridor_is_one_straight_run_on_the_built_map(
+    maps: tuple[HallwayMap, HallwayMap],
+) -> None:
+    # door junctions along a corridor sit on its centre line, so the built map offers a
+    # straight run (bends within the 10-degree tolerance) from the NE to the SE corner
+    hand, built = maps
+    a3, c3 = hand.xy_m[hand.index_of("A3")], hand.xy_m[hand.index_of("C3")]
+    moves = built.moves()
+    start = np.hypot(*(built.xy_m[moves.start] - a3).T)
+    end = np.hypot(*(built.xy_m[moves.end] - c3).T)
+    assert np.any((start < 1.5) & (end < 1.5))

@@ -32,7 +32,13 @@ from hallsnap.errors import MissingExtraError
 from hallsnap.floorplan.errors import FloorPlanError
 from hallsnap.floorplan.occupancy import OccupancyGrid
 from hallsnap.floorplan.points import MarkedPoint
-from hallsnap.floorplan.runs import run_crossings, straight_runs
+from hallsnap.floorplan.runs import (
+    Run,
+    clear_sight,
+    merge_collinear,
+    run_crossings,
+    straight_runs,
+)
 
 __all__ = ["propose_points"]
 
@@ -59,6 +65,9 @@ def propose_points(
     merge_m: float = 2.0,
     min_run_m: float = 4.0,
     reach_m: float = 6.0,
+    corridor_m: float = 10.0,
+    align_m: float = 1.0,
+    stub_m: float = 5.0,
 ) -> list[MarkedPoint]:
     """Suggest intersection points: skeleton junctions, corners and dead ends.
 
@@ -114,7 +123,7 @@ def propose_points(
         raise FloorPlanError("occupancy grid: no free space left to propose points in")
     skel = np.asarray(skeletonize(free), dtype=np.bool_)  # type: ignore[no-untyped-call]
     skel = _pruned(skel, round(min_stub_m / res), skeletonize)
-    found = _nodes_and_corners(
+    found, runs = _nodes_and_corners(
         skel,
         free,
         tol_px=max(1.0, corner_tol_m / res),
@@ -122,6 +131,14 @@ def propose_points(
         reach_px=reach_m / res,
     )
     merged = _merge(found, merge_m / res, skel, free)
+    if align_m > 0:
+        long = merge_collinear(
+            [r for r in runs if r.length_px >= corridor_m / res], max_off_px=1.5 * align_m / res
+        )
+        merged, corner = _onto_runs(merged, long, free, near_px=align_m / res)
+        merged = merged[~_stubs(merged, corner, long, free, stub_m / res)]
+        support = np.zeros((len(merged), 1))
+        merged = _merge(np.hstack([merged, support]), merge_m / res, skel, free)
     xy = grid.pixel_to_world(merged[:, 0], merged[:, 1])
     kinds = [list(KIND_RANK)[int(k)] for k in merged[:, 2]]
     order = np.lexsort((xy[:, 0], -np.round(xy[:, 1], 1)))
@@ -220,7 +237,7 @@ def _pruned(skel: BoolArray, min_len: int, skeletonize: object) -> BoolArray:
 
 def _nodes_and_corners(
     skel: BoolArray, free: BoolArray, *, tol_px: float, run_px: float, reach_px: float
-) -> NDArray[np.float64]:
+) -> tuple[NDArray[np.float64], list[Run]]:
     """Rows ``(row, col, kind rank, support)`` of junctions, dead ends and corners.
 
     Skeleton nodes and the bends of its branches have ``support`` 0; the crossings of
@@ -250,7 +267,7 @@ def _nodes_and_corners(
     for x in run_crossings(runs, free, min_len_px=run_px, reach_px=reach_px):
         rank = KIND_RANK["junction" if x.inside else "corner"]
         found.append((float(x.point[0]), float(x.point[1]), rank, x.support_px))
-    return np.array(found, dtype=np.float64).reshape(-1, 4)
+    return np.array(found, dtype=np.float64).reshape(-1, 4), runs
 
 
 def _bends(pixels: IntArray, tol_px: float) -> list[int]:
@@ -307,3 +324,84 @@ def _merge(
             centre = on_skel[np.argmin(np.hypot(*(on_skel - centre).T))]
         out.append((float(centre[0]), float(centre[1]), kind))
     return np.array(out, dtype=np.float64).reshape(-1, 3)
+
+
+def _onto_runs(
+    points: NDArray[np.float64],
+    runs: list[Run],
+    free: BoolArray,
+    *,
+    near_px: float,
+    min_sin: float = 0.5,
+) -> tuple[NDArray[np.float64], BoolArray]:
+    """Move points lying along a long corridor run onto its centre line.
+
+    A point within ``near_px`` of the line of a run at least ``min_len_px`` long, and
+    no further than ``near_px`` beyond its ends, is projected onto the nearest such
+    line; if it is also near the line of a second, far from parallel, run it goes to
+    where the two lines cross.  A point stays where it is if its new place is not free
+    or cannot be seen from the old one.
+    """
+    out = points.copy()
+    corner = np.zeros(len(points), dtype=bool)
+    for k in range(len(points)):
+        p = points[k, :2]
+        near: list[tuple[float, Run]] = []
+        for run in runs:
+            d = run.line.direction
+            rel = p - run.line.centre
+            along = float(rel @ d)
+            across = abs(float(rel[0] * d[1] - rel[1] * d[0]))
+            if across <= near_px and run.lo_px - near_px <= along <= run.hi_px + near_px:
+                near.append((across, run))
+        if not near:
+            continue
+        near.sort(key=lambda item: item[0])
+        first = near[0][1]
+        d = first.line.direction
+        target = first.line.centre + float((p - first.line.centre) @ d) * d
+        crossing = False
+        for _, other in near[1:]:
+            e = other.line.direction
+            det = float(d[0] * e[1] - d[1] * e[0])
+            if abs(det) >= min_sin:
+                c = other.line.centre - first.line.centre
+                s = float(c[0] * e[1] - c[1] * e[0]) / det
+                target = first.line.centre + s * d
+                crossing = True
+                break
+        row, col = round(float(target[0])), round(float(target[1]))
+        inside = 0 <= row < free.shape[0] and 0 <= col < free.shape[1]
+        if inside and free[row, col] and clear_sight(p, target, free):
+            out[k, :2] = target
+            corner[k] = crossing
+    return out, corner
+
+
+def _stubs(
+    points: NDArray[np.float64],
+    corner: BoolArray,
+    runs: list[Run],
+    free: BoolArray,
+    stub_px: float,
+) -> BoolArray:
+    """Dead ends less than ``stub_px`` past a corner of two corridor runs.
+
+    Only those on the line of one of the runs and in sight of the corner.
+    """
+
+    def on_line(xy: NDArray[np.float64], run: Run) -> bool:
+        d, rel = run.line.direction, xy - run.line.centre
+        return abs(float(rel[0] * d[1] - rel[1] * d[0])) < 1.0
+
+    dead = points[:, 2] == KIND_RANK["dead end"]
+    out = np.zeros(len(points), dtype=bool)
+    for k in np.flatnonzero(dead & ~corner).tolist():
+        for q in np.flatnonzero(corner).tolist():
+            a, b = points[k, :2], points[q, :2]
+            near = float(np.hypot(*(a - b))) < stub_px
+            shared = any(on_line(a, r) and on_line(b, r) for r in runs)
+            if near and shared and clear_sight(a, b, free):
+                out[k] = True
+                break
+    return out

@@ -41,6 +41,7 @@ __all__ = [
     "Run",
     "clear_sight",
     "fit_line",
+    "merge_collinear",
     "run_crossings",
     "straight_runs",
 ]
@@ -268,3 +269,53 @@ def clear_sight(start: FloatArray, end: FloatArray, free: BoolArray) -> bool:
     cells = np.rint(start + t * (end - start)).astype(np.int64)
     inside = (cells >= 0).all(axis=1) & (cells < free.shape).all(axis=1)
     return bool(inside.all() and free[cells[:, 0], cells[:, 1]].all())
+
+
+def merge_collinear(
+    runs: Sequence[Run], *, max_off_px: float, max_angle_rad: float = math.radians(10.0)
+) -> list[Run]:
+    """Join runs that are one corridor: nearly parallel, the shorter along the longer's line.
+
+    A door or a lobby can split a corridor's skeleton into runs a few degrees apart;
+    joined, they get one line fitted to all their pixels.
+    """
+    parent = list(range(len(runs)))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    def ends(run: Run) -> FloatArray:
+        return run.line.centre + np.outer([run.lo_px, run.hi_px], run.line.direction)
+
+    def off(pts: FloatArray, line: Line) -> float:
+        rel = pts - line.centre
+        d = line.direction
+        return float(np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0]).max())
+
+    min_cos = math.cos(max_angle_rad)
+    for i, a in enumerate(runs):
+        for j in range(i + 1, len(runs)):
+            b = runs[j]
+            if abs(float(a.line.direction @ b.line.direction)) < min_cos:
+                continue
+            short, long = (a, b) if a.length_px < b.length_px else (b, a)
+            if off(ends(short), long.line) <= max_off_px:
+                parent[root(i)] = root(j)
+    groups: dict[int, list[int]] = {}
+    for k in range(len(runs)):
+        groups.setdefault(root(k), []).append(k)
+    out = []
+    for members in groups.values():
+        if len(members) == 1:
+            out.append(runs[members[0]])
+            continue
+        pixels = np.concatenate([runs[k].pixels for k in members])
+        pts = pixels.astype(np.float64)
+        centre = pts.mean(axis=0)
+        _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
+        along = (pts - centre) @ vt[0]
+        out.append(Run(Line(centre, vt[0]), pixels, float(along.min()), float(along.max())))
+    return out
