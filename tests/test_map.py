@@ -5,6 +5,7 @@ import pytest
 
 from conftest import toy_map
 from hallsnap import HallwayMap, MapError
+from hallsnap.geometry import wrap_angle
 
 
 def names(hmap: HallwayMap, idx: np.ndarray) -> list[str]:
@@ -109,3 +110,211 @@ def test_unknown_node_lists_known_ones() -> None:
 def test_bad_tolerance_is_refused() -> None:
     with pytest.raises(MapError, match=r"expected a value in \[0, 90\)"):
         toy_map("L").moves(straight_tolerance_deg=95)
+
+
+# --- the vectorised enumeration against the loop it replaced ------------------------------
+#
+# ``reference_moves`` and ``reference_smallest_turn_rad`` are the pure-Python implementations
+# ``HallwayMap.moves`` and ``HallwayMap.smallest_turn_rad`` had before they were vectorised,
+# kept here verbatim (bar names) as the specification: same runs, same order, same bits.
+
+
+def reference_moves(hmap: HallwayMap, tol_rad: float, max_length_m: float) -> dict:
+    n = len(hmap)
+    adjacency: list[list[int]] = [[] for _ in range(n)]
+    for i, j in hmap.hallways.tolist():
+        adjacency[i].append(j)
+        adjacency[j].append(i)
+    xy = hmap.xy_m
+    straight_on = reference_straight_continuations(adjacency, xy, tol_rad)
+    chains: list[tuple[int, ...]] = []
+    lengths: list[float] = []
+    for s in range(n):
+        for first in adjacency[s]:
+            reference_runs_from(s, first, straight_on, xy, chains, lengths, max_length_m)
+    order = sorted(range(len(chains)), key=lambda k: chains[k][0])
+    chains, lengths = [chains[k] for k in order], [lengths[k] for k in order]
+    start = np.array([c[0] for c in chains], dtype=np.int64)
+    end = np.array([c[-1] for c in chains], dtype=np.int64)
+    second = np.array([c[1] for c in chains], dtype=np.int64)
+    before_end = np.array([c[-2] for c in chains], dtype=np.int64)
+    d_out = xy[second] - xy[start]
+    d_in = xy[end] - xy[before_end]
+    return {
+        "start": start,
+        "end": end,
+        "second": second,
+        "heading_out_rad": np.arctan2(d_out[:, 1], d_out[:, 0]),
+        "heading_in_rad": np.arctan2(d_in[:, 1], d_in[:, 0]),
+        "length_m": np.array(lengths, dtype=np.float64),
+        "nodes": tuple(chains),
+        "offsets": np.searchsorted(start, np.arange(n + 1)).astype(np.int64),
+    }
+
+
+def reference_straight_continuations(
+    adjacency: list[list[int]], xy: np.ndarray, tol_rad: float
+) -> dict[tuple[int, int], list[int]]:
+    out: dict[tuple[int, int], list[int]] = {}
+    for j, around in enumerate(adjacency):
+        for i in around:
+            arriving = reference_direction(xy, i, j)
+            out[i, j] = [
+                k
+                for k in around
+                if k != i
+                and abs(float(wrap_angle(reference_direction(xy, j, k) - arriving))) <= tol_rad
+            ]
+    return out
+
+
+def reference_runs_from(
+    start: int,
+    first: int,
+    straight_on: dict[tuple[int, int], list[int]],
+    xy: np.ndarray,
+    chains: list[tuple[int, ...]],
+    lengths: list[float],
+    max_length_m: float,
+) -> None:
+    stack = [((start, first), reference_distance(xy, start, first))]
+    while stack:
+        chain, length = stack.pop()
+        chains.append(chain)
+        lengths.append(length)
+        last = chain[-1]
+        longer = [
+            ((*chain, nxt), length + reference_distance(xy, last, nxt))
+            for nxt in reversed(straight_on[chain[-2], last])
+            if nxt not in chain
+        ]
+        stack.extend(c for c in longer if c[1] <= max_length_m)
+
+
+def reference_direction(xy: np.ndarray, i: int, j: int) -> float:
+    return float(np.arctan2(xy[j, 1] - xy[i, 1], xy[j, 0] - xy[i, 0]))
+
+
+def reference_distance(xy: np.ndarray, i: int, j: int) -> float:
+    return float(np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]))
+
+
+def reference_smallest_turn_rad(hmap: HallwayMap, straight_tolerance_deg: float) -> float:
+    tol = np.radians(straight_tolerance_deg)
+    smallest = np.pi
+    for node in range(len(hmap)):
+        out = hmap.headings_from(node)
+        if out.size < 2:
+            continue
+        turn = np.abs(wrap_angle(out[None, :] - (out[:, None] + np.pi)))
+        turn[np.eye(out.size, dtype=bool)] = np.inf
+        turn[turn <= tol] = np.inf
+        smallest = min(smallest, float(turn.min()))
+    return smallest
+
+
+def scattered_map(rng: np.random.Generator, tol_rad: float) -> tuple[np.ndarray, list]:
+    """Random points joined by random hallways (so any junction of any degree)."""
+    n = int(rng.integers(2, 30))
+    xy = rng.uniform(0, 50, (n, 2))
+    pairs = rng.integers(0, n, (int(rng.integers(1, 3 * n)), 2))
+    return xy, [tuple(p) for p in pairs.tolist()]
+
+
+def chained_map(rng: np.random.Generator, tol_rad: float) -> tuple[np.ndarray, list]:
+    """Polylines branching off each other, each bend straight, near the tolerance or a turn."""
+    xy, halls = [np.zeros(2)], []
+    for _ in range(int(rng.integers(1, 6))):
+        at = int(rng.integers(0, len(xy)))
+        heading = rng.uniform(-np.pi, np.pi)
+        for _ in range(int(rng.integers(1, 12))):
+            near = tol_rad + rng.choice([-1, 1]) * 10 ** rng.uniform(-12, -5)
+            bend = rng.choice([0.0, near, -near, rng.uniform(-tol_rad, tol_rad), np.pi / 2])
+            heading += bend
+            step = rng.choice([10.0, rng.uniform(0.5, 15)])
+            xy.append(xy[at] + step * np.array([np.cos(heading), np.sin(heading)]))
+            halls.append((at, len(xy) - 1))
+            at = len(xy) - 1
+    return np.array(xy), halls
+
+
+def lattice_map(rng: np.random.Generator, tol_rad: float) -> tuple[np.ndarray, list]:
+    """A jittered grid with holes and a few diagonals: long collinear runs that cross."""
+    rows, cols = (int(k) for k in rng.integers(2, 8, 2))
+    r, c = np.divmod(np.arange(rows * cols), cols)
+    xy = np.c_[c, r] * 10.0 + rng.normal(0, rng.choice([0.0, 0.05, 0.5]), (rows * cols, 2))
+    right = [(k, k + 1) for k in range(rows * cols) if c[k] < cols - 1]
+    up = [(k, k + cols) for k in range(rows * cols) if r[k] < rows - 1]
+    diagonal = [
+        (k, k + cols + 1) for k in range(rows * cols) if c[k] < cols - 1 and r[k] < rows - 1
+    ]
+    halls = [h for h in right + up if rng.random() < 0.85]
+    halls += [h for h in diagonal if rng.random() < 0.2]
+    return xy, halls
+
+
+def ring_map(rng: np.random.Generator, tol_rad: float) -> tuple[np.ndarray, list]:
+    """A many-sided polygon, straight through at every corner: runs must stop going round."""
+    k = int(rng.integers(8, 60))
+    even = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    angle = even if rng.random() < 0.5 else np.sort(rng.uniform(0, 2 * np.pi, k))
+    xy = 30.0 * np.c_[np.cos(angle), np.sin(angle)]
+    halls = [(i, (i + 1) % k) for i in range(k)] + [(0, k // 2)]
+    return xy, halls
+
+
+MAP_KINDS = [scattered_map, chained_map, lattice_map, ring_map]
+
+
+def random_map(seed: int) -> tuple[HallwayMap, float, float]:
+    """A valid random map of kind ``seed % 4``, a tolerance (deg) and a length limit."""
+    rng = np.random.default_rng(seed)
+    tol_deg = float(rng.choice([10.0, 5.0, 20.0, 45.0, 0.0], p=[0.4, 0.15, 0.15, 0.15, 0.15]))
+    xy, halls = MAP_KINDS[seed % len(MAP_KINDS)](rng, np.radians(max(tol_deg, 1.0)))
+    kept: dict[tuple[int, int], tuple[int, int]] = {}
+    for i, j in halls:
+        if i != j and np.hypot(*(xy[i] - xy[j])) > 0.01:
+            kept.setdefault((min(i, j), max(i, j)), (int(i), int(j)))
+    hmap = HallwayMap.from_records(
+        [(k, float(x), float(y)) for k, (x, y) in enumerate(xy)], [*kept.values()] or [(0, 1)]
+    )
+    limits = [np.inf, rng.uniform(5, 40), rng.uniform(40, 200), 0.0]
+    max_length_m = float(rng.choice(limits, p=[0.35, 0.3, 0.3, 0.05]))
+    return hmap, tol_deg, max_length_m
+
+
+@pytest.mark.parametrize("seed", range(120))
+def test_moves_equal_the_reference_enumeration(seed: int) -> None:
+    hmap, tol_deg, max_length_m = random_map(seed)
+    moves = hmap.moves(straight_tolerance_deg=tol_deg, max_length_m=max_length_m)
+    expected = reference_moves(hmap, float(np.radians(tol_deg)), max_length_m)
+    for name, want in expected.items():
+        got = getattr(moves, name)
+        if name == "nodes":
+            assert type(got) is tuple
+            assert all(type(c) is tuple and all(type(i) is int for i in c) for c in got)
+            assert got == want
+        else:
+            assert got.dtype == want.dtype, name
+            assert np.array_equal(got, want), name
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_smallest_turn_equals_the_reference(seed: int) -> None:
+    hmap, tol_deg, _ = random_map(seed)
+    got = hmap.smallest_turn_rad(straight_tolerance_deg=tol_deg)
+    assert got == reference_smallest_turn_rad(hmap, tol_deg)
+
+
+def test_smallest_turn_is_pi_without_turns() -> None:
+    assert toy_map("corridor").smallest_turn_rad() == np.pi
+    assert toy_map("L").smallest_turn_rad() == pytest.approx(np.pi / 2)
+
+
+def test_moves_of_the_toy_maps_equal_the_reference() -> None:
+    for name in ("corridor", "L", "T", "cross", "grid", "fig3"):
+        hmap = toy_map(name)
+        moves = hmap.moves(max_length_m=25.0)
+        expected = reference_moves(hmap, float(np.radians(10.0)), 25.0)
+        assert moves.nodes == expected["nodes"], name
+        assert np.array_equal(moves.length_m, expected["length_m"]), name

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -261,17 +261,14 @@ class HallwayMap:
         >>> round(float(np.degrees(hmap.smallest_turn_rad())), 1)
         45.0
         """
-        tol = np.radians(straight_tolerance_deg)
-        smallest = np.pi
-        for node in range(len(self)):
-            out = self.headings_from(node)
-            if out.size < 2:
-                continue
-            turn = np.abs(wrap_angle(out[None, :] - (out[:, None] + np.pi)))
-            turn[np.eye(out.size, dtype=bool)] = np.inf  # back into the same hallway
-            turn[turn <= tol] = np.inf  # straight through
-            smallest = min(smallest, float(turn.min()))
-        return smallest
+        src, dst = _directed_hallways(self)
+        d = self.xy_m[dst] - self.xy_m[src]
+        heading = np.arctan2(d[:, 1], d[:, 0])
+        came, leave = _fan_out(src, src, len(self))
+        turn = np.abs(wrap_angle(heading[leave] - (heading[came] + np.pi)))
+        # neither back into the same hallway nor straight through
+        turn = turn[(came != leave) & (turn > np.radians(straight_tolerance_deg))]
+        return min(np.pi, float(turn.min(initial=np.inf)))
 
     def locate_pose(self, x_m: float, y_m: float, heading_rad: float) -> PoseOnHallway:
         """Project a pose onto the hallway it most plausibly lies on.
@@ -363,81 +360,172 @@ def _check_hallways(ids: Sequence[str], xy: FloatArray, edges: IntArray) -> None
         raise MapError(f"hallways: duplicate hallway {ids[dup[0]]!r}-{ids[dup[1]]!r}")
 
 
+class _Level(NamedTuple):
+    """The runs of one length in hallways, grown together (see :func:`_grow_runs`).
+
+    ``chain`` (k, depth + 1) holds each run's intersections, ``edge`` its last directed
+    hallway, ``length_m`` its length and ``parent`` the run of the level before that it
+    extends (for the first level, the run itself).
+    """
+
+    chain: IntArray
+    edge: IntArray
+    length_m: FloatArray
+    parent: IntArray
+
+
 def _enumerate_moves(hmap: HallwayMap, tol_rad: float, max_length_m: float) -> Moves:
-    n = len(hmap)
-    adjacency: list[list[int]] = [[] for _ in range(n)]
-    for i, j in hmap.hallways.tolist():
-        adjacency[i].append(j)
-        adjacency[j].append(i)
-    xy = hmap.xy_m
-    straight_on = _straight_continuations(adjacency, xy, tol_rad)
-    chains: list[tuple[int, ...]] = []
-    lengths: list[float] = []
-    for s in range(n):
-        for first in adjacency[s]:
-            _runs_from(s, first, straight_on, xy, chains, lengths, max_length_m)
-    order = sorted(range(len(chains)), key=lambda k: chains[k][0])
-    return _moves_from_chains([chains[k] for k in order], [lengths[k] for k in order], xy, n)
+    """Every straight run, in the order of a depth-first walk from each intersection.
+
+    The runs are grown breadth first, as arrays, one hallway more per level; their
+    depth-first (pre-order) positions are then computed from the sizes of the subtrees.
+    """
+    src, dst = _directed_hallways(hmap)
+    d = hmap.xy_m[dst] - hmap.xy_m[src]
+    step_m = np.hypot(d[:, 0], d[:, 1])
+    follow = _straight_continuations(src, dst, np.arctan2(d[:, 1], d[:, 0]), tol_rad, len(hmap))
+    levels = _grow_runs(src, dst, step_m, follow, max_length_m)
+    return _moves_from_levels(levels, _preorder(levels), hmap.xy_m, len(hmap))
+
+
+def _directed_hallways(hmap: HallwayMap) -> tuple[IntArray, IntArray]:
+    """Both directions of every hallway, grouped by where they leave from.
+
+    Within one intersection the hallways keep the order of ``hmap.hallways``.
+    """
+    pairs = np.stack([hmap.hallways, hmap.hallways[:, ::-1]], axis=1).reshape(-1, 2)
+    order = np.argsort(pairs[:, 0], kind="stable")
+    return pairs[order, 0], pairs[order, 1]
+
+
+def _ranges(starts: IntArray, counts: IntArray) -> IntArray:
+    """``starts[i], ..., starts[i] + counts[i] - 1`` for every ``i``, concatenated."""
+    total = int(counts.sum())
+    shift = np.repeat(starts - (np.cumsum(counts) - counts), counts)
+    return np.asarray(np.arange(total, dtype=np.int64) + shift, dtype=np.int64)
+
+
+def _fan_out(src: IntArray, at: IntArray, n: int) -> tuple[IntArray, IntArray]:
+    """Every directed hallway leaving ``at[k]``, for every ``k``, as pairs ``(k, e)``.
+
+    ``src`` (grouped, see :func:`_directed_hallways`) gives where each hallway leaves
+    from and ``n`` bounds the intersection indices.  The pairs are ordered by ``k``, then
+    by ``e``.
+    """
+    leaving = np.searchsorted(src, np.arange(n + 1))
+    first = leaving[at]
+    counts = leaving[at + 1] - first
+    k = np.repeat(np.arange(at.size, dtype=np.int64), counts)
+    return k, _ranges(first, counts)
 
 
 def _straight_continuations(
-    adjacency: list[list[int]], xy: FloatArray, tol_rad: float
-) -> dict[tuple[int, int], list[int]]:
-    """For every directed hallway ``(i, j)``, the hallways leaving ``j`` straight on."""
-    out: dict[tuple[int, int], list[int]] = {}
-    for j, around in enumerate(adjacency):
-        for i in around:
-            arriving = _direction(xy, i, j)
-            out[i, j] = [
-                k
-                for k in around
-                if k != i and abs(float(wrap_angle(_direction(xy, j, k) - arriving))) <= tol_rad
-            ]
-    return out
+    src: IntArray, dst: IntArray, heading_rad: FloatArray, tol_rad: float, n: int
+) -> tuple[IntArray, IntArray]:
+    """For every directed hallway ``e``, the directed hallways leaving its end straight on.
+
+    Parameters
+    ----------
+    src, dst : ndarray of int, shape (m,)
+        Directed hallways, grouped by ``src`` (see :func:`_directed_hallways`).
+    heading_rad : ndarray, shape (m,)
+        Their directions.
+    tol_rad : float
+        Largest bend still straight on.
+    n : int
+        The number of intersections.
+
+    Returns
+    -------
+    offsets : ndarray of int, shape (m + 1,)
+    follow : ndarray of int
+        ``follow[offsets[e]:offsets[e + 1]]`` continue ``e``, in the order of ``src``.
+    """
+    arriving, out = _fan_out(src, dst, n)
+    bend = np.abs(wrap_angle(heading_rad[out] - heading_rad[arriving]))
+    keep = (dst[out] != src[arriving]) & (bend <= tol_rad)
+    offsets = np.r_[0, np.cumsum(np.bincount(arriving[keep], minlength=src.size))]
+    return offsets.astype(np.int64), out[keep]
 
 
-def _runs_from(
-    start: int,
-    first: int,
-    straight_on: dict[tuple[int, int], list[int]],
-    xy: FloatArray,
-    chains: list[tuple[int, ...]],
-    lengths: list[float],
+def _grow_runs(
+    src: IntArray,
+    dst: IntArray,
+    step_m: FloatArray,
+    follow: tuple[IntArray, IntArray],
     max_length_m: float,
-) -> None:
-    """Append every straight run that begins with hallway ``start``-``first`` (depth first)."""
-    stack: list[tuple[tuple[int, ...], float]] = [((start, first), _distance(xy, start, first))]
-    while stack:
-        chain, length = stack.pop()
-        chains.append(chain)
-        lengths.append(length)
-        last = chain[-1]
-        longer = [
-            ((*chain, nxt), length + _distance(xy, last, nxt))
-            for nxt in reversed(straight_on[chain[-2], last])
-            if nxt not in chain
-        ]
-        stack.extend(c for c in longer if c[1] <= max_length_m)
+) -> list[_Level]:
+    """All straight runs, level by level: every hallway, then one hallway longer, and so on.
+
+    A run is extended by every straight-on hallway that keeps it within ``max_length_m``
+    and does not come back to one of its intersections.  Within a level, the runs are
+    grouped by the run they extend, in the order of ``follow``.
+    """
+    every = np.arange(src.size, dtype=np.int64)
+    level = _Level(np.stack([src, dst], axis=1), every, step_m, every)
+    levels = [level]
+    while True:
+        level = _extend(level, dst, step_m, follow, max_length_m)
+        if not level.edge.size:
+            return levels
+        levels.append(level)
 
 
-def _direction(xy: FloatArray, i: int, j: int) -> float:
-    return float(np.arctan2(xy[j, 1] - xy[i, 1], xy[j, 0] - xy[i, 0]))
+def _extend(
+    level: _Level,
+    dst: IntArray,
+    step_m: FloatArray,
+    follow: tuple[IntArray, IntArray],
+    max_length_m: float,
+) -> _Level:
+    """The runs one hallway longer than those of ``level`` (see :func:`_grow_runs`)."""
+    offsets, onward = follow
+    counts = offsets[level.edge + 1] - offsets[level.edge]
+    parent = np.repeat(np.arange(level.edge.size, dtype=np.int64), counts)
+    edge = onward[_ranges(offsets[level.edge], counts)]
+    length = level.length_m[parent] + step_m[edge]
+    short = length <= max_length_m
+    parent, edge, length = parent[short], edge[short], length[short]
+    before = level.chain[parent]
+    fresh = ~(before == dst[edge][:, None]).any(axis=1)
+    chain = np.concatenate([before[fresh], dst[edge[fresh], None]], axis=1)
+    return _Level(chain, edge[fresh], length[fresh], parent[fresh])
 
 
-def _distance(xy: FloatArray, i: int, j: int) -> float:
-    return float(np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]))
+def _preorder(levels: list[_Level]) -> list[IntArray]:
+    """Where each run of each level comes in a depth-first walk of all of them.
+
+    Each run is followed by the runs that extend it (its subtree), those of its first
+    extension first; so a run's place is its parent's, plus one, plus the sizes of the
+    subtrees of its earlier siblings.
+    """
+    sizes = [np.ones(levels[-1].edge.size, dtype=np.int64)]
+    for upper, lower in zip(levels[-2::-1], levels[:0:-1], strict=True):
+        below = np.bincount(lower.parent, weights=sizes[0], minlength=upper.edge.size)
+        sizes.insert(0, 1 + below.astype(np.int64))
+    places = [np.cumsum(sizes[0]) - sizes[0]]
+    for level, size in zip(levels[1:], sizes[1:], strict=True):
+        before = np.cumsum(size) - size
+        siblings = before - before[np.searchsorted(level.parent, level.parent)]
+        places.append(places[-1][level.parent] + 1 + siblings)
+    return places
 
 
-def _moves_from_chains(
-    chains: list[tuple[int, ...]], lengths: list[float], xy: FloatArray, n: int
+def _moves_from_levels(
+    levels: list[_Level], places: list[IntArray], xy: FloatArray, n: int
 ) -> Moves:
-    start = np.array([c[0] for c in chains], dtype=np.int64)
-    end = np.array([c[-1] for c in chains], dtype=np.int64)
-    second = np.array([c[1] for c in chains], dtype=np.int64)
-    before_end = np.array([c[-2] for c in chains], dtype=np.int64)
+    """Put the runs of every level in their depth-first ``places`` and describe them."""
+    order = np.empty(sum(p.size for p in places), dtype=np.int64)
+    order[np.concatenate(places)] = np.arange(order.size)
+
+    def gather(column: int) -> IntArray:
+        return np.concatenate([lv.chain[:, column] for lv in levels])[order]
+
+    start, second, end, before_end = gather(0), gather(1), gather(-1), gather(-2)
+    length = np.concatenate([lv.length_m for lv in levels])[order]
+    chains = [c for lv in levels for c in zip(*lv.chain.T.tolist(), strict=True)]
     d_out = xy[second] - xy[start]
     d_in = xy[end] - xy[before_end]
-    length = np.array(lengths, dtype=np.float64)
     offsets = np.searchsorted(start, np.arange(n + 1)).astype(np.int64)
     return Moves(
         start=_readonly(start),
@@ -446,6 +534,6 @@ def _moves_from_chains(
         heading_out_rad=_readonly(np.arctan2(d_out[:, 1], d_out[:, 0])),
         heading_in_rad=_readonly(np.arctan2(d_in[:, 1], d_in[:, 0])),
         length_m=_readonly(length),
-        nodes=tuple(chains),
+        nodes=tuple(map(chains.__getitem__, order.tolist())),
         offsets=_readonly(offsets),
     )
