@@ -20,9 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.errors import SnapError
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.search.result import SnapResult
+from hallsnap.segment_frame import segment_frame
+from hallsnap.side_trips import side_trip_poses
 
 __all__ = ["SnappedPath", "place_samples"]
 
@@ -61,7 +64,12 @@ class SnappedPath:
 
 
 def place_samples(
-    hmap: HallwayMap, odometry: Odometry, result: SnapResult, *, open_end: bool = False
+    hmap: HallwayMap,
+    odometry: Odometry,
+    result: SnapResult,
+    *,
+    open_end: bool = False,
+    side_trip_m: float = 1.0,
 ) -> SnappedPath:
     """Place every odometry sample on the snapped path.
 
@@ -75,33 +83,60 @@ def place_samples(
         The last segment may stop short of its run: its samples are placed by their
         progress, scaled by the median ratio of run length to chord of the other
         segments, instead of being stretched over the whole run.
+    side_trip_m : float, keyword-only
+        A sample whose segment-aligned dead-reckoned position is at least this far (m)
+        from its run, and nearer another hallway at one of the run's intersections, is
+        placed on that hallway (a short trip into it and back, too short to be a
+        segment of its own).  ``inf`` keeps every sample on its run.
 
     Returns
     -------
     SnappedPath
+
+    Examples
+    --------
+    A 10 m corridor with a side hallway at 5 m; the device drives 3 m into it and back,
+    turns too close together to cut the log there:
+
+    >>> import numpy as np
+    >>> from hallsnap import Segment, snap, start_at_node
+    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 5, 0), ("C", 10, 0),
+    ...                                 ("D", 5, -10)], [("A", "B"), ("B", "C"), ("B", "D")])
+    >>> q = np.pi / 2
+    >>> dm = np.array([0, 5, 0, 3, 0, 3, 0, 5.0])
+    >>> dr = np.array([0, 0, -q, 0, 2 * q, 0, -q, 0])
+    >>> odo = Odometry(np.arange(8.0), dm, dr)
+    >>> whole = Segment(0, 16.0, 0.0, 0, 8, 0.0, 7.0)
+    >>> result = snap(hmap, [whole], start_at_node(hmap, "A", 0.0))
+    >>> path = place_samples(hmap, odo, result)
+    >>> path.x.tolist(), path.y.tolist()
+    ([0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 10.0], [0.0, 0.0, 0.0, -3.0, -3.0, 0.0, 0.0, 0.0])
     """
+    if not side_trip_m > 0:
+        raise SnapError(f"side_trip_m: expected a positive distance, got {side_trip_m}")
     vx, vy, v_arc, seg_vertex = _polyline(hmap, result)
     seg_arc = v_arc[seg_vertex]
-    fraction = _fractions(odometry, result, open_end=open_end)
-    seg_of_sample = np.repeat(
-        np.arange(len(result.segments)),
-        [s.segment.i_end - s.segment.i_start for s in result.segments],
-    )
-    lengths = np.diff(seg_arc)
-    arc = seg_arc[seg_of_sample] + fraction * lengths[seg_of_sample]
+    frame = segment_frame(hmap, odometry, result, open_end=open_end)
+    seg = frame.segment
+    run_m = np.array([s.hm_m for s in result.segments], dtype=np.float64)[seg]
+    arc = seg_arc[seg] + np.clip(frame.along_m / run_m, 0.0, 1.0) * np.diff(seg_arc)[seg]
     x, y = np.interp(arc, v_arc, vx), np.interp(arc, v_arc, vy)
     # the hallway a sample is on, within its own segment's run (a sample at a vertex
     # belongs to the run it is finishing or starting, not to its neighbour's)
     piece = np.clip(
         np.searchsorted(v_arc, arc, side="right") - 1,
-        seg_vertex[:-1][seg_of_sample],
-        seg_vertex[1:][seg_of_sample] - 1,
+        seg_vertex[:-1][seg],
+        seg_vertex[1:][seg] - 1,
     )
-    piece_heading = np.arctan2(np.diff(vy), np.diff(vx))
+    theta = np.arctan2(np.diff(vy), np.diff(vx))[piece]
+    if np.isfinite(side_trip_m):
+        runs = [s.nodes for s in result.segments]
+        off, off_x, off_y, off_theta = side_trip_poses(hmap, frame, runs, side_trip_m=side_trip_m)
+        x[off], y[off], theta[off] = off_x, off_y, off_theta
     # the first sample at each vertex
     reached = np.searchsorted(np.maximum.accumulate(arc), v_arc - 1e-9, side="left")
     vt = odometry.t[np.minimum(reached, arc.size - 1)]
-    return SnappedPath(odometry.t, x, y, piece_heading[piece], np.column_stack([vx, vy]), vt)
+    return SnappedPath(odometry.t, x, y, theta, np.column_stack([vx, vy]), vt)
 
 
 def _polyline(
@@ -120,36 +155,3 @@ def _polyline(
     step = np.hypot(*np.diff(xy, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(step)])
     return xy[:, 0], xy[:, 1], arc, np.array(seg_vertex, dtype=np.int64)
-
-
-def _fractions(odometry: Odometry, result: SnapResult, *, open_end: bool) -> FloatArray:
-    """How far along its run each sample is, in [0, 1]: progress over the chord."""
-    first = np.array([s.segment.i_start for s in result.segments])
-    counts = np.diff(np.append(first, len(odometry)))
-    progress, chord = _progress(odometry, first, counts)
-    denom = np.repeat(np.where(chord > 1e-9, chord, np.inf), counts)
-    fraction = np.clip(progress / denom, 0.0, 1.0)
-    if open_end and len(result.segments) > 1:
-        last = result.segments[-1]
-        ratios = [
-            s.hm_m / c for s, c in zip(result.segments[:-1], chord[:-1], strict=True) if c > 1e-9
-        ]
-        scale = float(np.median(ratios)) if ratios else 1.0
-        sl = slice(last.segment.i_start, last.segment.i_end)
-        fraction[sl] = np.clip(progress[sl] * scale / last.hm_m, 0.0, 1.0)
-    return np.asarray(fraction, dtype=np.float64)
-
-
-def _progress(
-    odometry: Odometry, first: NDArray[np.int64], counts: NDArray[np.int64]
-) -> tuple[FloatArray, FloatArray]:
-    """Each sample's dead-reckoned progress along its segment's chord, and the chords."""
-    x, y, _ = odometry.dead_reckon(0.0, 0.0, 0.0)
-    bx, by = np.r_[0.0, x][first], np.r_[0.0, y][first]  # where each segment begins
-    last = np.append(first[1:], len(odometry)) - 1
-    cx, cy = x[last] - bx, y[last] - by
-    chord = np.hypot(cx, cy)
-    ux, uy = cx / np.maximum(chord, 1e-12), cy / np.maximum(chord, 1e-12)
-    rep = np.repeat(np.arange(first.size), counts)
-    progress = (x - bx[rep]) * ux[rep] + (y - by[rep]) * uy[rep]
-    return progress, chord
