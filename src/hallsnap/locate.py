@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hallsnap.errors import OdometryError
+from hallsnap.geometry import nearest_on_segments
 from hallsnap.map import HallwayMap
 from hallsnap.path import SnappedPath
 
@@ -159,13 +160,10 @@ def _piece_hallways(hmap: HallwayMap, path: SnappedPath) -> IntArray:
     if v.shape[0] < 2:
         v = np.vstack([v, v])
     middle = (v[:-1] + v[1:]) / 2
-    a = hmap.xy_m[hmap.hallways[:, 0]]
-    d = hmap.xy_m[hmap.hallways[:, 1]] - a
+    a, b = hmap.xy_m[hmap.hallways[:, 0]], hmap.xy_m[hmap.hallways[:, 1]]
     out = np.empty(middle.shape[0], dtype=np.int64)
     for lo in range(0, middle.shape[0], 4096):  # bounded memory on large maps
-        m = middle[lo : lo + 4096, None, :]
-        u = np.clip(((m - a) * d).sum(axis=2) / (d**2).sum(axis=1), 0.0, 1.0)
-        gap = np.hypot(*(m - (a + u[..., None] * d)).transpose(2, 0, 1))
+        gap, _ = nearest_on_segments(middle[lo : lo + 4096, None, :], a, b)
         out[lo : lo + 4096] = np.argmin(gap, axis=1)
     return out
 

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError
 from hallsnap.floorplan.errors import FloorPlanError
+from hallsnap.geometry import nearest_on_segments
 from hallsnap.io.atomic import check_readable
 
 __all__ = ["Walls", "read_walls"]
@@ -172,11 +173,7 @@ def _inside_rings(xy: FloatArray, rings: Iterable[FloatArray]) -> bool:
 
 def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distances from points ``p`` (k, 2) to segments ``a``-``b`` (k, 2)."""
-    d = b - a
-    den = np.maximum((d * d).sum(axis=-1), 1e-300)
-    t = np.clip(((p - a) * d).sum(axis=-1) / den, 0.0, 1.0)
-    q = a + t[..., None] * d
-    return np.asarray(np.hypot(*(p - q).T), dtype=np.float64)
+    return nearest_on_segments(p, a, b)[0]
 
 
 def _segment_distances(a: FloatArray, b: FloatArray, segs: FloatArray) -> FloatArray:
