@@ -18,8 +18,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
+from hallsnap.corridors import merge_length_m, turn_threshold_rad
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
@@ -27,9 +26,6 @@ from hallsnap.search import Method, Metric, SnapResult, Start, snap
 from hallsnap.segment import Segment, segment_turns
 
 __all__ = ["PathMatch", "merge_length_m", "snap_odometry", "turn_threshold_rad"]
-
-MIN_TURN_RAD, MAX_TURN_RAD = 0.4, 0.8
-MERGE_FRACTION, MIN_MERGE_M, MAX_MERGE_M = 0.3, 1.0, 6.0
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -54,36 +50,6 @@ class PathMatch:
     path: SnappedPath
 
 
-def turn_threshold_rad(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0) -> float:
-    """The windowed rotation to count as a turn on ``hmap``: half its smallest turn.
-
-    Clipped to 0.4-0.8 rad (23-46 degrees): 0.4 on a map with 45-degree hallways, 0.785 on
-    a map of right angles.
-
-    Examples
-    --------
-    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 9, 0), ("C", 9, 9)],
-    ...                                [("A", "B"), ("B", "C")])
-    >>> round(turn_threshold_rad(hmap), 3)
-    0.785
-    """
-    half = hmap.smallest_turn_rad(straight_tolerance_deg=straight_tolerance_deg) / 2
-    return float(np.clip(half, MIN_TURN_RAD, MAX_TURN_RAD))
-
-
-def merge_length_m(hmap: HallwayMap) -> float:
-    """Travel below which two turns are one: 30 % of the shortest hallway, within 1-6 m.
-
-    Examples
-    --------
-    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 10, 0)], [("A", "B")])
-    >>> merge_length_m(hmap)
-    3.0
-    """
-    shortest = float(hmap.hallway_lengths_m().min())
-    return float(np.clip(MERGE_FRACTION * shortest, MIN_MERGE_M, MAX_MERGE_M))
-
-
 def snap_odometry(
     hmap: HallwayMap,
     odometry: Odometry,
@@ -102,9 +68,11 @@ def snap_odometry(
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
     ``min_turn_rad`` defaults to :func:`turn_threshold_rad` of the map: half its smallest
-    turn, so that wobble on a map of right angles is not taken for a turn.
-    ``min_length_m`` defaults to :func:`merge_length_m`: turns closer together than a
-    fraction of the shortest hallway are one turn done in several goes.  The other
+    turn from one corridor into another, so that wobble on a map of right angles is not
+    taken for a turn.  ``min_length_m`` defaults to :func:`merge_length_m`: turns closer
+    together than a fraction of the shortest corridor piece between two meetings are one
+    turn done in several goes.  Both ignore door stubs, rooms and small bends, so a map
+    built from an occupancy grid gets the defaults of the same map drawn by hand.  The other
     keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``, ``min_length_m``,
     ``settle_m``), :func:`hallsnap.snap` (``starts``, which may be ``None`` for an unknown
     start, ``method``, ``metric``, ``straight_tolerance_deg``, ``open_end``,

@@ -40,11 +40,11 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.corridors import merge_length_m, turn_threshold_rad
 from hallsnap.errors import SnapError
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
-from hallsnap.pipeline import merge_length_m, turn_threshold_rad
 from hallsnap.search import Method, MetricName, Start, longest_run_m, snap, start_at_node
 from hallsnap.search.states import StateSpace, first_moves
 from hallsnap.segment import Segment, segment_turns

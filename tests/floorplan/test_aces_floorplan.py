@@ -70,16 +70,11 @@ def within_2m(hmap: HallwayMap) -> float:
     return float(np.mean(err <= 2.0))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="built map: 24 % of keyframes within 2 m against 97.5 % on the hand-marked map "
-    "(97 % with the hand-marked map's segmentation, 44-degree turns merged within 5.5 m): "
-    "its 2 m door hallways and 12-degree bends make snap_odometry's map-derived defaults "
-    "(1 m merge, 23-degree turns) cut the log into 25 segments instead of 10 (issue 7, open)",
-)
 def test_snapping_on_the_built_map_scores_within_5_points_of_the_hand_marked(
     maps: tuple[HallwayMap, HallwayMap],
 ) -> None:
+    # snap_odometry's defaults come from the corridors, not from the built map's door
+    # stubs, lobby and small bends (issue 7): 44-degree turns merged within 5.5 m on both
     hand, built = maps
     assert within_2m(built) >= within_2m(hand) - 0.05
 
