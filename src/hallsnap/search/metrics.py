@@ -87,23 +87,43 @@ def sampled_distance(
 
 MOTION_SIGMA = 0.15
 ROTATION_SIGMA_RAD = 0.35
+U_TURN_COST = 2.0  # -log of the prior odds of a U-turn against another turn
+U_TURN_MIN_RAD = np.radians(170.0)  # a run this far round from the one arrived on turns back
 
 
 def gaussian_cost(
     dm_m: ArrayLike, dr_rad: ArrayLike, hm_m: ArrayLike, hr_rad: ArrayLike
 ) -> NDArray[np.float64]:
-    """Half the squared motion and rotation errors in units of their spreads (15 %, 0.35 rad).
+    """Half the squared motion and rotation errors in units of their spreads (15 %, 0.35 rad),
+    plus ``U_TURN_COST`` (2) for turning back.
 
     The negative log-likelihood of Gaussian corrections (less a constant), so that a path's
     total is its negative log-likelihood and the global optimum is the most likely walk.
     Unlike the paper's similarity, which grows linearly, one large correction costs more
     than several small ones: a wrong turn that fits its own segment a little better but
     forces large corrections later loses.
+
+    The U-turn cost is a prior: people and robots turn back into the hallway they came by
+    (a run at least 170 degrees round from it) less often than they turn off it, about
+    ``exp(-2)`` as often.  A 90-degree turn read 45 degrees too far is then taken for the
+    turn, not for a U-turn, the most common wrong snap.  On the study's walks at the
+    paper's noise (``benchmarks/search_accuracy.py``) it raises the global search from
+    85.7 % to 90.7 % on an 8 x 8 grid and from 97.7 % to 98.7 % on the office map; the most
+    probable walk under the study's exact noise model scores 91.0 %
+    (``benchmarks/bayes_ceiling.py``).
+
+    Examples
+    --------
+    >>> round(float(gaussian_cost(10.0, np.pi / 2 + 0.35, 10.0, np.pi / 2)), 3)
+    0.5
+    >>> round(float(gaussian_cost(10.0, np.pi - 0.35, 10.0, np.pi)), 3)
+    2.5
     """
     dm, dr, hm, hr = (np.asarray(v, dtype=np.float64) for v in (dm_m, dr_rad, hm_m, hr_rad))
     motion = (dm - hm) / (hm * MOTION_SIGMA)
     rotation = wrap_angle(dr - hr) / ROTATION_SIGMA_RAD
-    return np.asarray(0.5 * (motion**2 + rotation**2), dtype=np.float64)
+    u_turn = np.abs(wrap_angle(hr)) >= U_TURN_MIN_RAD
+    return np.asarray(0.5 * (motion**2 + rotation**2) + U_TURN_COST * u_turn, dtype=np.float64)
 
 
 class MetricName(str, Enum):
