@@ -2,17 +2,24 @@
 
 Wired into :mod:`hallsnap.cli` by :func:`add_map_commands` (parsers) and :func:`run_map`
 (dispatch).  Exit codes: 0 done (``check``: no problems), 1 ``check`` found problems,
-2 bad input (raised as :class:`~hallsnap.errors.HallsnapError`).
+2 bad input (raised as :class:`~hallsnap.errors.HallsnapError`, or a bad option value
+rejected by argparse).
+
+Every tuning keyword of :func:`~hallsnap.floorplan.propose_points` and
+:func:`~hallsnap.floorplan.build_map` is an option of ``map propose`` / ``map build``
+named after it (``merge_m`` is ``--merge-m``), its default read from the function's
+signature.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from hallsnap.errors import HallsnapError
 from hallsnap.floorplan import (
     build_map,
     check_map,
@@ -26,9 +33,31 @@ from hallsnap.io.maps import read_map, write_map_json
 
 __all__ = ["add_map_commands", "run_map"]
 
+_Option = tuple[bool, str, str]
 
-class MapCommandError(HallsnapError, ValueError):
-    """Bad use of a ``hallsnap map`` subcommand."""
+# keyword -> (whether 0 is allowed, metavar, help).  Zero is allowed only where the
+# function treats it as "off"; every other distance or area must be positive.
+_PROPOSE: dict[str, _Option] = {
+    "smooth_m": (True, "M", "opening radius cleaning the free space, m (0: none)"),
+    "hole_m2": (False, "M2", "largest hole in the free space filled, m²"),
+    "min_stub_m": (False, "M", "dead-end skeleton branches shorter than this are pruned, m"),
+    "corner_tol_m": (False, "M", "a branch bending more than this off straight gets a corner, m"),
+    "merge_m": (False, "M", "proposals closer than this become one, m"),
+    "min_run_m": (False, "M", "straight corridor runs this long propose their crossings, m"),
+    "reach_m": (False, "M", "such a crossing may lie at most this far beyond both runs, m"),
+    "corridor_m": (False, "M", "runs at least this long are corridors to align to, m"),
+    "align_m": (
+        True,
+        "M",
+        "points this close to a corridor's centre line move onto it, m (0: off)",
+    ),
+    "stub_m": (False, "M", "dead ends less than this past a corridor corner are dropped, m"),
+}
+_BUILD: dict[str, _Option] = {
+    "clearance_m": (True, "M", "room a line of sight keeps from walls on either side, m"),
+    "hole_m2": (False, "M2", "grids only: blocked islands this small do not block sight, m²"),
+    "collinear_tol_m": (False, "M", "a point this close to the line between two splits it, m"),
+}
 
 
 def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
@@ -42,19 +71,43 @@ def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     plan.add_argument("--grid", type=Path, help="ROS map_server YAML (occupancy grid)")
     plan.add_argument("--walls", type=Path, help="walls as GeoJSON lines and polygons")
     build.add_argument("--points", type=Path, required=True, help="points: CSV id,x,y or GeoJSON")
-    build.add_argument("--clearance-m", type=float, default=0.3, help="room kept from walls")
     build.add_argument("-o", "--out", type=Path, required=True, help="map JSON to write")
+    _add_tuning(build, build_map, _BUILD)
     propose = msub.add_parser(
         "propose", parents=[common], help="suggest intersection points from a grid"
     )
     propose.add_argument("--grid", type=Path, required=True, help="ROS map_server YAML")
     propose.add_argument("-o", "--out", type=Path, required=True, help="points GeoJSON to write")
+    _add_tuning(propose, propose_points, _PROPOSE)
     show = msub.add_parser("show", parents=[common], help="draw a map (over its floor plan)")
     show.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
     show.add_argument("--grid", type=Path, help="ROS map_server YAML to draw underneath")
     show.add_argument("-o", "--out", type=Path, required=True, help="PNG to write")
     check = msub.add_parser("check", parents=[common], help="list a map's likely mistakes")
     check.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+
+
+def _add_tuning(
+    parser: argparse.ArgumentParser, func: Callable[..., object], options: dict[str, _Option]
+) -> None:
+    """One ``--kebab-name`` option per keyword of ``func``, defaulting as ``func`` does."""
+    from hallsnap.cli.common import _fraction, _positive  # hallsnap.cli imports this module
+
+    group = parser.add_argument_group(f"tuning (keywords of {func.__name__})")
+    params = inspect.signature(func).parameters
+    for keyword, (zero_allowed, metavar, text) in options.items():
+        group.add_argument(
+            f"--{keyword.replace('_', '-')}",
+            dest=keyword,
+            type=_fraction if zero_allowed else _positive,
+            default=params[keyword].default,
+            metavar=metavar,
+            help=f"{text}; default %(default)s",
+        )
+
+
+def _tuning(args: argparse.Namespace, options: dict[str, _Option]) -> dict[str, float]:
+    return {keyword: getattr(args, keyword) for keyword in options}
 
 
 def run_map(args: argparse.Namespace) -> int:
@@ -64,20 +117,16 @@ def run_map(args: argparse.Namespace) -> int:
 
 
 def _build(args: argparse.Namespace) -> int:
-    if args.clearance_m < 0:
-        raise MapCommandError(
-            f"--clearance-m: expected a non-negative number, got {args.clearance_m}"
-        )
     obstacle = read_occupancy(args.grid) if args.grid else read_walls(args.walls)
     points = read_points(args.points)
-    hmap = build_map(points, obstacle, clearance_m=args.clearance_m, name=args.out.stem)
+    hmap = build_map(points, obstacle, **_tuning(args, _BUILD), name=args.out.stem)
     write_map_json(args.out, hmap)
     print(f"{len(hmap)} points, {len(hmap.hallways)} hallways: wrote {args.out}", file=sys.stderr)
     return 0
 
 
 def _propose(args: argparse.Namespace) -> int:
-    points = propose_points(read_occupancy(args.grid))
+    points = propose_points(read_occupancy(args.grid), **_tuning(args, _PROPOSE))
     write_points_geojson(args.out, points)
     print(f"{len(points)} points proposed: wrote {args.out}", file=sys.stderr)
     return 0

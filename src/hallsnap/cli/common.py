@@ -41,7 +41,7 @@ def _number(text: str, what: str = "a number") -> float:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
     if not np.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected finite {what}, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {what} (finite), got {text!r}")
     return value
 
 

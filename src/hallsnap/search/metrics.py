@@ -94,11 +94,11 @@ U_TURN_MIN_RAD = np.radians(170.0)  # a run this far round from the one arrived 
 def gaussian_cost(
     dm_m: ArrayLike, dr_rad: ArrayLike, hm_m: ArrayLike, hr_rad: ArrayLike
 ) -> NDArray[np.float64]:
-    """Half the squared motion and rotation errors in units of their spreads (15 %, 0.35 rad),
-    plus ``U_TURN_COST`` (2) for turning back.
+    """Half the squared motion and rotation errors in their spreads, plus a U-turn cost.
 
-    The negative log-likelihood of Gaussian corrections (less a constant), so that a path's
-    total is its negative log-likelihood and the global optimum is the most likely walk.
+    The spreads are 15 % and 0.35 rad; ``U_TURN_COST`` is 2.  The negative log-likelihood
+    of Gaussian corrections (less a constant), so that a path's total is its negative
+    log-likelihood and the global optimum is the most likely walk.
     Unlike the paper's similarity, which grows linearly, one large correction costs more
     than several small ones: a wrong turn that fits its own segment a little better but
     forces large corrections later loses.
