@@ -87,6 +87,13 @@ def propose_points(
         most ``reach_m`` beyond both, in sight of both, propose their crossing (see
         :mod:`hallsnap.floorplan.runs`); it takes the place of skeleton points merged
         with it.
+    corridor_m, align_m : float, keyword-only
+        Proposals within ``align_m`` of the centre line of a straight run at least
+        ``corridor_m`` long move onto it (onto the crossing where two such lines meet), so
+        that the doors along a corridor keep it straight; ``align_m=0`` leaves them.
+    stub_m : float, keyword-only
+        Dead ends less than this past a corridor corner (the skeleton's stub into the
+        corner) are dropped; with ``align_m=0`` none are.
 
     Returns
     -------
