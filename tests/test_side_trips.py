@@ -57,6 +57,26 @@ def test_a_slow_sideways_bow_of_the_dead_reckoning_is_drift_not_a_trip() -> None
     assert np.all(placed(odo)[1] == 0.0)
 
 
+def test_a_trip_is_measured_from_where_the_dead_reckoning_drifted_to() -> None:
+    # 30 degrees off for 3 m puts the dead reckoning 1.5 m left of the corridor until the
+    # mirror leg at the end; the 3 m trip south at B reads 1.5 m off it, 3 m from the drift
+    q, a = np.pi / 2, np.radians(30.0)
+    legs = [(a, 3.0), (-a, 10 - 3 * np.cos(a)), (-q, 3.0), (np.pi, 3.0), (-q, 10 - 3 * np.cos(a))]
+    odo = log([*legs, (-a, 3.0)])
+    x, y = placed(odo)
+    assert y.min() == pytest.approx(-3.0, abs=0.05)
+    assert np.all(x[y < -1e-9] == pytest.approx(10.0))
+
+
+def test_a_trip_nearer_its_run_than_any_side_hallway_stays_on_the_run() -> None:
+    # 3 m north and back, 2 m before B (a room door, say): B-D is 3.6 m away, the run 3 m
+    q = np.pi / 2
+    odo = log([(0.0, 8.0), (q, 3.0), (np.pi, 3.0), (q, 12.0)])
+    x, y = placed(odo)
+    assert np.all(y == 0.0)
+    assert np.count_nonzero(np.isclose(x, 8.0)) >= 60  # the trip's samples, out and back
+
+
 def test_a_diagonal_across_the_run_is_not_a_trip() -> None:
     # 40 degrees off for half the corridor, then back: 4 m deep, but 20 m wide
     a = np.radians(40.0)

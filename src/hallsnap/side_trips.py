@@ -22,6 +22,7 @@ reckoning puts them.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -61,32 +62,63 @@ def side_trip_poses(
     x, y, theta : ndarray
         Their positions and headings (the side hallway's direction, the way they face).
     """
-    seg = frame.segment
-    start, end = frame.run_start_xy_m[seg], frame.run_end_xy_m[seg]
-    u = (end - start) / np.maximum(np.hypot(*(end - start).T), 1e-12)[:, None]
-    left = frame.left_m - _drift_left_m(frame)
-    q = start + frame.along_m[:, None] * u + left[:, None] * np.column_stack([-u[:, 1], u[:, 0]])
-    off_run, _ = nearest_on_segments(q, start, end)
-    out = _out_and_back(seg, frame.along_m, off_run, side_trip_m=side_trip_m)
+    run_m = np.hypot(*(frame.run_end_xy_m - frame.run_start_xy_m).T)
+    along, seg = frame.along_m, frame.segment
+    beyond = np.maximum(0.0, np.maximum(-along, along - run_m[seg]))
+    # the drift is interpolated from offsets, so a segment whose samples all stay within
+    # half a trip of its run (and its ends) cannot hold one: only the others are looked at
+    keep = _could_leave(seg, np.maximum(2 * np.abs(frame.left_m), beyond), side_trip_m)
+    sub = _subset(frame, keep)
+    left = sub.left_m - _drift_left_m(sub)
+    off_run = np.hypot(left, beyond[keep])
+    trip = _out_and_back(sub.segment, sub.along_m, off_run, side_trip_m=side_trip_m)
+    if not trip.size:
+        return np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros(0)
+    out, seg_out = keep[trip], sub.segment[trip]
+    start, end = frame.run_start_xy_m[seg_out], frame.run_end_xy_m[seg_out]
+    u = (end - start) / np.maximum(run_m[seg_out], 1e-12)[:, None]
+    q = start + along[out, None] * u + left[trip, None] * np.c_[-u[:, 1], u[:, 0]]
+    off_run = off_run[trip]
+    incident = _incident_hallways(hmap)
     picked: list[tuple[IntArray, FloatArray, FloatArray]] = []
-    for s in np.unique(seg[out]):
-        mine = out[seg[out] == s]
-        ends = _side_hallways(hmap, runs[s])
+    groups = np.flatnonzero(np.diff(seg_out)) + 1
+    for rows in np.split(np.arange(out.size), groups):
+        ends = _side_hallways(hmap, incident, runs[seg_out[rows[0]]])
         if ends.size:
             a, b = hmap.xy_m[ends[:, 0]], hmap.xy_m[ends[:, 1]]
-            dist, near = nearest_on_segments(q[mine, None, :], a, b)
+            dist, near = nearest_on_segments(q[rows, None, :], a, b)
             best = np.argmin(dist, axis=1)
-            rows = np.arange(mine.size)
-            moved = dist[rows, best] < off_run[mine]
+            k = np.arange(rows.size)
+            moved = dist[k, best] < off_run[rows]
             along = np.arctan2(*(b - a)[best[moved]].T[::-1])
-            picked.append((mine[moved], near[rows[moved], best[moved]], along))
+            picked.append((out[rows[moved]], near[k[moved], best[moved]], along))
     if not picked:
         return np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros(0)
     index = np.concatenate([p[0] for p in picked])
-    xy = np.concatenate([p[1] for p in picked])
+    xy = np.concatenate([p[1] for p in picked]).reshape(-1, 2)
     along = np.concatenate([p[2] for p in picked])
     facing = np.abs(wrap_angle(frame.heading_rad[index] - along)) > np.pi / 2
     return index, xy[:, 0], xy[:, 1], wrap_angle(along + np.pi * facing)
+
+
+def _could_leave(seg: IntArray, reach_m: FloatArray, side_trip_m: float) -> IntArray:
+    """The samples of the segments some of whose ``reach_m`` is at least ``side_trip_m``."""
+    starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
+    counts = np.diff(np.r_[starts, seg.size])
+    far = np.maximum.reduceat(reach_m, starts) >= side_trip_m
+    return np.flatnonzero(np.repeat(far, counts))
+
+
+def _subset(frame: SegmentFrame, keep: IntArray) -> SegmentFrame:
+    """``frame`` for the samples ``keep`` only (whole segments, in order)."""
+    return dataclasses.replace(
+        frame,
+        segment=frame.segment[keep],
+        along_m=frame.along_m[keep],
+        left_m=frame.left_m[keep],
+        heading_rad=frame.heading_rad[keep],
+        travel_m=frame.travel_m[keep],
+    )
 
 
 def _out_and_back(
@@ -110,7 +142,7 @@ def _out_and_back(
     depth = np.maximum.reduceat(off_m, begin)
     width = np.abs(along_m[stop - 1] - along_m[begin])
     trip = np.repeat((depth >= side_trip_m) & (width <= depth), stop - begin)
-    inside = np.concatenate([np.arange(b, e) for b, e in zip(begin, stop, strict=True)])
+    inside = np.flatnonzero(out)  # the stretches, in order
     return np.asarray(inside[trip & (off_m[inside] >= side_trip_m)], dtype=np.int64)
 
 
@@ -121,21 +153,43 @@ def _drift_left_m(frame: SegmentFrame) -> FloatArray:
     travel went along it, and interpolated between them, within each segment.
     """
     seg, travel = frame.segment, frame.travel_m
-    first = np.r_[0, np.flatnonzero(np.diff(seg)) + 1]
+    first, last = _segment_bounds(seg)
     back = np.searchsorted(travel, travel - DRIFT_WINDOW_M, side="right") - 1
-    back = np.maximum(back, first[seg])
+    back = np.maximum(back, first)
     d_along = frame.along_m - frame.along_m[back]
     d_left = frame.left_m - frame.left_m[back]
     went_along = travel - travel[back] >= DRIFT_WINDOW_M / 2
     went_along &= np.abs(d_left) <= np.tan(ALONG_RAD) * np.abs(d_along)
     facing = np.abs(wrap_angle(frame.heading_rad - _run_heading_rad(frame)[seg]))
     along = went_along & ((facing <= ALONG_RAD) | (facing >= np.pi - ALONG_RAD))
-    drift = np.zeros_like(frame.left_m)
-    for lo, hi in zip(first, np.r_[first[1:], seg.size], strict=True):
-        anchors = np.flatnonzero(along[lo:hi])
-        if anchors.size:
-            drift[lo:hi] = np.interp(np.arange(hi - lo), anchors, frame.left_m[lo:hi][anchors])
-    return drift
+    return _interpolate_within(along, frame.left_m, first, last)
+
+
+def _segment_bounds(seg: IntArray) -> tuple[IntArray, IntArray]:
+    """The first and last sample of each sample's segment (``seg`` sorted)."""
+    starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
+    counts = np.diff(np.r_[starts, seg.size])
+    return np.repeat(starts, counts), np.repeat(starts + counts - 1, counts)
+
+
+def _interpolate_within(
+    known: NDArray[np.bool_], value: FloatArray, first: IntArray, last: IntArray
+) -> FloatArray:
+    """``value`` at the ``known`` samples, interpolated by index between them.
+
+    Within each segment (samples ``first`` to ``last`` of each sample's own): held beyond
+    its first and last known sample, 0 in a segment with none.
+    """
+    idx = np.arange(known.size)
+    before = np.maximum.accumulate(np.where(known, idx, -1))
+    after = np.minimum.accumulate(np.where(known, idx, known.size)[::-1])[::-1]
+    has_before, has_after = before >= first, after <= last
+    lo = np.where(has_before, before, np.where(has_after, after, idx))
+    hi = np.where(has_after, after, lo)
+    span = np.maximum(hi - lo, 1)
+    w = np.clip((idx - lo) / span, 0.0, 1.0)
+    out = (1 - w) * value[lo] + w * value[hi]
+    return np.asarray(np.where(has_before | has_after, out, 0.0), dtype=np.float64)
 
 
 def _run_heading_rad(frame: SegmentFrame) -> FloatArray:
@@ -143,10 +197,21 @@ def _run_heading_rad(frame: SegmentFrame) -> FloatArray:
     return np.asarray(np.arctan2(d[:, 1], d[:, 0]), dtype=np.float64)
 
 
-def _side_hallways(hmap: HallwayMap, run: tuple[int, ...]) -> IntArray:
+def _incident_hallways(hmap: HallwayMap) -> tuple[IntArray, IntArray]:
+    """The hallways at every intersection: ``order[offsets[i]:offsets[i + 1]]``."""
+    ends = hmap.hallways.ravel()
+    order = np.argsort(ends, kind="stable") // 2
+    offsets = np.searchsorted(np.sort(ends), np.arange(len(hmap) + 1))
+    return order.astype(np.int64), offsets.astype(np.int64)
+
+
+def _side_hallways(
+    hmap: HallwayMap, incident: tuple[IntArray, IntArray], run: tuple[int, ...]
+) -> IntArray:
     """Hallways (pairs of intersections) at the run's intersections, other than its own."""
+    order, offsets = incident
     h = hmap.hallways
     own = {frozenset(p) for p in itertools.pairwise(run)}
-    touching = np.flatnonzero(np.isin(h[:, 0], run) | np.isin(h[:, 1], run))
-    keep = [k for k in touching if frozenset(h[k].tolist()) not in own]
+    touching = np.unique(np.concatenate([order[offsets[n] : offsets[n + 1]] for n in run]))
+    keep = [k for k in touching.tolist() if frozenset(h[k].tolist()) not in own]
     return np.asarray(h[keep], dtype=np.int64).reshape(-1, 2)
