@@ -81,3 +81,15 @@ def test_the_thresholds_equal_the_hallway_rule_on_a_plain_grid(tolerance_deg: fl
         np.pi / 4
     )
     assert merge_length_m(hmap, straight_tolerance_deg=tolerance_deg) == pytest.approx(2.4)
+
+
+def test_a_dead_end_corridor_at_45_degrees_lowers_the_turn_threshold() -> None:
+    # a 20 m loop with a 15 m dead-end corridor leaving B at 45 degrees: the turn into it
+    # is a real turn, though its piece ends in a dead end, not at another meeting
+    c = np.sqrt(0.5)
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 20, 0), ("C", 20, 20), ("D", 0, 20), ("E", 20 + 15 * c, -15 * c)],
+        [("A", "B"), ("B", "C"), ("C", "D"), ("D", "A"), ("B", "E")],
+    )
+    assert turn_threshold_rad(hmap) == 0.4
+    assert merge_length_m(hmap) == 6.0  # its dead end does not bound the merge length

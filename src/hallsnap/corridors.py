@@ -45,8 +45,8 @@ def turn_threshold_rad(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0
     """The windowed rotation to count as a turn on ``hmap``: half its smallest real turn.
 
     A real turn is one from a corridor into another (see *Notes*), measured between the
-    directions of their pieces (each from the meeting to the next one along the corridor,
-    as in :func:`merge_length_m`), so that door stubs, rooms and the small bends of a map
+    directions of the two corridors (each that of its longest hallway), so that door
+    stubs, rooms and the small bends of a map
     built from an occupancy grid do not count.  Clipped to 0.4-0.8 rad (23-46
     degrees): 0.4 on a map with 45-degree hallways, 0.785 on a map of right angles.
 
@@ -60,7 +60,9 @@ def turn_threshold_rad(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0
     one.  What is left is door stubs (short runs ending in a dead end), open areas (short
     runs meeting one another more than the corridors) and scraps not joined to them.
     On a map drawn by hand every run is usually a corridor and every piece one hallway,
-    and the threshold is then half :meth:`HallwayMap.smallest_turn_rad`.
+    and the threshold is then half :meth:`HallwayMap.smallest_turn_rad`.  Not so for a
+    dead-end branch shorter than 10 m: it is taken for a door stub, and a 45-degree turn
+    into one does not lower the threshold; give ``min_turn_rad`` (``--min-turn``) there.
 
     Examples
     --------
@@ -78,8 +80,9 @@ def turn_threshold_rad(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0
     (11.9, 0.785)
     """
     tol_rad = float(np.radians(straight_tolerance_deg))
-    pieces = _corridor_pieces(hmap, _corridor_runs(hmap, tol_rad))
-    half = _smallest_turn_rad(hmap, pieces, tol_rad) / 2
+    runs = _corridor_runs(hmap, tol_rad)
+    _, pieces = _corridor_pieces(hmap, runs)
+    half = _smallest_turn_rad(hmap, runs, pieces, tol_rad) / 2
     return float(np.clip(half, MIN_TURN_RAD, MAX_TURN_RAD))
 
 
@@ -112,8 +115,8 @@ def merge_length_m(hmap: HallwayMap, *, straight_tolerance_deg: float = 10.0) ->
     (2.0, 6.0)
     """
     tol_rad = float(np.radians(straight_tolerance_deg))
-    pieces = _corridor_pieces(hmap, _corridor_runs(hmap, tol_rad))
-    shortest = min(p.length_m for p in pieces)
+    between, every = _corridor_pieces(hmap, _corridor_runs(hmap, tol_rad))
+    shortest = min(p.length_m for p in between or every)
     return float(np.clip(MERGE_FRACTION * shortest, MIN_MERGE_M, MAX_MERGE_M))
 
 
@@ -192,8 +195,8 @@ class _Piece(NamedTuple):
     length_m: float
 
 
-def _corridor_pieces(hmap: HallwayMap, runs: list[Run]) -> list[_Piece]:
-    """The corridors cut where they meet; only stretches between two meetings if any."""
+def _corridor_pieces(hmap: HallwayMap, runs: list[Run]) -> tuple[list[_Piece], list[_Piece]]:
+    """The corridors cut where they meet: the pieces between two meetings, and all."""
     count = Counter(node for run in runs for node in run)
     between, every = [], []
     for k, run in enumerate(runs):
@@ -205,16 +208,27 @@ def _corridor_pieces(hmap: HallwayMap, runs: list[Run]) -> list[_Piece]:
             every.append(piece)
             if p in meets and q in meets:
                 between.append(piece)
-    return between or every
+    return between, every
 
 
-def _smallest_turn_rad(hmap: HallwayMap, pieces: list[_Piece], tol_rad: float) -> float:
-    """Smallest turn from one corridor's piece into another's where they meet; ``pi`` if none."""
+def _smallest_turn_rad(
+    hmap: HallwayMap, runs: list[Run], pieces: list[_Piece], tol_rad: float
+) -> float:
+    """Smallest turn from one corridor's piece into another's where they meet; ``pi`` if none.
+
+    A piece's direction is its corridor's (pieces run in its order): that of the
+    corridor's longest hallway, so that neither the small bends a corridor is allowed
+    nor a short bent end count as turns.
+    """
     xy: list[list[float]] = hmap.xy_m.tolist()
+    along = []
+    for run in runs:
+        k = int(np.argmax(_steps_m(hmap, run)))
+        along.append(_heading(xy, run[k], run[k + 1]))
     leaving: dict[int, list[tuple[int, float]]] = {}
     for p in pieces:
-        leaving.setdefault(p.a, []).append((p.run, _heading(xy, p.a, p.b)))
-        leaving.setdefault(p.b, []).append((p.run, _heading(xy, p.b, p.a)))
+        leaving.setdefault(p.a, []).append((p.run, along[p.run]))
+        leaving.setdefault(p.b, []).append((p.run, along[p.run] + math.pi))
     smallest = np.pi
     for out in leaving.values():
         run_of = np.array([k for k, _ in out])
