@@ -8,7 +8,8 @@ trajectory, the posterior probability of every walk from the known start is
 
     P(walk | segments)  ∝  prior(walk) * prod_k [fits_k] / (2 alpha len_k)
 
-(the rotation density ``1 / (2 beta)`` is the same for every walk).  The decoder that
+(the rotation density ``1 / (2 beta)`` is the same for every walk; the first hallway is
+the one along the given start heading).  The decoder that
 returns the most probable walk (MAP) is right more often than any other decoder, and on
 average it is right with probability ``max_w P(w | segments)``.  So
 
@@ -80,9 +81,9 @@ def posterior_of_best(
     beta: float,
 ) -> tuple[float, list[int]]:
     """``max_w P(w | segments)`` and the walk that attains it (the MAP walk)."""
-    first = model.src == start
-    lp0 = np.where(first, -np.log(model.degree[start]), -np.inf)
+    # the start heading is given, and it is the first hallway's direction
     hr0 = wrap_angle(model.heading_rad - heading_rad)
+    lp0 = np.where((model.src == start) & (np.abs(hr0) < 1e-9), 0.0, -np.inf)
     ll0 = model.log_likelihood(segments[0], alpha, beta, hr0)
     best = lp0 + ll0
     total = best.copy()

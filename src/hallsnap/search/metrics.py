@@ -109,7 +109,7 @@ def gaussian_cost(
     turn, not for a U-turn, the most common wrong snap.  On the study's walks at the
     paper's noise (``benchmarks/search_accuracy.py``) it raises the global search from
     85.7 % to 90.7 % on an 8 x 8 grid and from 97.7 % to 98.7 % on the office map; the most
-    probable walk under the study's exact noise model scores 91.0 %
+    probable walk under the study's exact noise model scores 91.3 %
     (``benchmarks/bayes_ceiling.py``).
 
     Examples
