@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.errors import SnapError
+from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.search.result import SnapResult
@@ -33,9 +35,11 @@ class SegmentFrame:
         The segment each sample belongs to.
     along_m, left_m : ndarray, shape (n,)
         Offset (m, map scale) along the run's direction and to its left; ``along_m`` is
-        the run's length at the segment's last sample.
+        the run's length at the segment's last sample (except for an open end, scaled
+        by the other segments).
     heading_rad : ndarray, shape (n,)
-        The dead-reckoned heading turned as the chord is turned onto the run.
+        The dead-reckoned heading turned as the chord is turned onto the run, wrapped to
+        (-pi, pi].
     travel_m : ndarray, shape (n,)
         Distance travelled (sum of ``|dm|``, as logged) since the log began.
     run_start_xy_m, run_end_xy_m : ndarray, shape (k, 2)
@@ -72,6 +76,7 @@ def segment_frame(
     ([0.0, 10.0, 20.0], [0.0, 0.0, 0.0])
     """
     first = np.array([s.segment.i_start for s in result.segments], dtype=np.int64)
+    _check_cover(first, [s.segment.i_end for s in result.segments], len(odometry))
     counts = np.diff(np.append(first, len(odometry)))
     seg = np.repeat(np.arange(first.size), counts)
     x, y, theta = odometry.dead_reckon(0.0, 0.0, 0.0)
@@ -89,11 +94,22 @@ def segment_frame(
         segment=seg,
         along_m=(dx * ux[seg] + dy * uy[seg]) * k,
         left_m=(dy * ux[seg] - dx * uy[seg]) * k,
-        heading_rad=theta + turn[seg],
+        heading_rad=wrap_angle(theta + turn[seg]),
         travel_m=np.cumsum(np.abs(odometry.dm)),
         run_start_xy_m=start,
         run_end_xy_m=np.asarray(end, dtype=np.float64),
     )
+
+
+def _check_cover(first: NDArray[np.int64], ends: list[int], n: int) -> None:
+    """The segments must cover the log's samples in order, from the first to the last."""
+    stops = np.array(ends, dtype=np.int64)
+    ok = first.size and first[0] == 0 and stops[-1] == n and np.all(first[1:] == stops[:-1])
+    if not ok:
+        raise SnapError(
+            f"segments: expected consecutive sample ranges covering all {n} samples of the "
+            f"log, got {list(zip(first.tolist(), stops.tolist(), strict=True))[:4]}..."
+        )
 
 
 def _scales(run_m: FloatArray, chord_m: FloatArray, *, open_end: bool) -> FloatArray:
