@@ -142,12 +142,13 @@ def rank(found: list[Found], n: int, *, log_likelihood: bool) -> list[Ranked]:
     """The ``n`` best distinct paths of ``found``, each with a confidence.
 
     With ``log_likelihood`` (a cost that is a negative log-likelihood, as ``"gaussian"``
-    is, with its U-turn prior: a log-posterior), path ``i``'s weight is ``exp(-score_i)``.  Otherwise each segment's cost is
-    taken as a Gaussian deviation whose variance is the best path's mean squared cost (at
-    least ``0.05**2``): ``exp(-sum(c_i**2) / (2 s**2))``.  Either way the likelihoods are
-    normalised over the listed paths, so the confidence is the probability of each among
-    them; paths not listed get none, which makes it optimistic when ``n`` is small and the
-    map is ambiguous.
+    is, with its U-turn prior: a log-posterior), path ``i``'s weight is
+    ``exp(-score_i)``.  Otherwise each segment's cost is taken as a Gaussian deviation
+    whose variance is the best path's mean squared cost (at least ``0.05**2``):
+    ``exp(-sum(c_i**2) / (2 s**2))``.  Either way the weights are normalised over the
+    listed paths, so the confidence is the probability of each among them; paths not
+    listed get none, which makes it optimistic when ``n`` is small and the map is
+    ambiguous.
     """
     unique: dict[tuple[int, ...], Found] = {}
     for f in sorted(found, key=lambda f: f[2]):
