@@ -52,7 +52,13 @@ from hallsnap.io.results import path_geojson, summary_dict, write_path_csv
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import place_samples
-from hallsnap.pipeline import merge_length_m, turn_threshold_rad
+from hallsnap.pipeline import (
+    TURNAROUND_SPACING_M,
+    PathMatch,
+    anchor_starts,
+    merge_length_m,
+    turn_threshold_rad,
+)
 from hallsnap.search import snap, start_at_node
 from hallsnap.segment import segment_turns
 
@@ -224,6 +230,7 @@ STAGES = [
     "read_map + start_at_node",
     "read_odometry_csv",
     "segment_turns",
+    "with_turnaround_points",
     "snap",
     "place_samples",
     "write_path_csv",
@@ -253,14 +260,22 @@ def breakdown_once(
     odo = stage("read_odometry_csv", lambda: read_odometry_csv(csv_path))
     knobs = {"min_turn_rad": turn_threshold_rad(hmap), "min_length_m": merge_length_m(hmap)}
     segments = stage("segment_turns", lambda: segment_turns(odo, **knobs))
-    result = stage("snap", lambda: snap(hmap, segments, starts, **CLI_SNAP))
-    path = stage("place_samples", lambda: place_samples(hmap, odo, result, open_end=False))
+    fine, starts = stage(
+        "with_turnaround_points",
+        lambda: (
+            (f := hmap.with_turnaround_points(spacing_m=TURNAROUND_SPACING_M)),
+            anchor_starts(f, starts),
+        ),
+    )
+    result = stage("snap", lambda: snap(fine, segments, starts, **CLI_SNAP))
+    path = stage("place_samples", lambda: place_samples(fine, odo, result, open_end=False))
     stage("write_path_csv", lambda: write_path_csv(out / "path.csv", path))
+    match = PathMatch(odo, tuple(segments), result, path, fine)
 
     def small_files() -> None:
-        summary = summary_dict(hmap, result)
+        summary = summary_dict(match)
         (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-        geo = path_geojson(hmap, result, path)
+        geo = path_geojson(match)
         (out / "path.geojson").write_text(json.dumps(geo) + "\n")
 
     stage("summary.json + path.geojson", small_files)
@@ -270,18 +285,12 @@ def breakdown_once(
         from hallsnap.errors import MissingExtraError
 
         try:
-            plot.save_report(out / "report.png", hmap, PathMatchLike(odo, segments, result, path))
+            plot.save_report(out / "report.png", hmap, match)
         except MissingExtraError as err:
             print(f"  (no report: {err})")
 
     stage("plot.save_report", report)
     return times
-
-
-def PathMatchLike(odo: Any, segments: Any, result: Any, path: Any) -> Any:  # noqa: N802
-    from hallsnap.pipeline import PathMatch
-
-    return PathMatch(odo, tuple(segments), result, path)
 
 
 def page_fault_probe(mb: int = 128, trials: int = 3) -> tuple[float, float]:

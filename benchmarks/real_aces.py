@@ -36,6 +36,7 @@ import numpy as np
 
 import hallsnap
 from hallsnap.io import read_map
+from hallsnap.pipeline import route_ids
 
 ROOT = Path(__file__).resolve().parent.parent
 MAP = ROOT / "examples" / "aces" / "map.json"
@@ -96,11 +97,11 @@ def main(argv: list[str] | None = None) -> int:
             p = match.path
             label = f"snapped, {name} segmentation, open_end={open_end}"
             rows.append((label, stats(errors_at(gt, p.t, p.x, p.y))))
-            ids = [hmap.ids[i] for i in match.result.intersections]
+            ids = route_ids(match)
             print(f"\n{label}: {len(match.segments)} segments, score {match.result.score:.2f}")
             print("  route: " + " > ".join(ids))
             if verbose:
-                print_segments(hmap, match)
+                print_segments(match)
     dx, dy, _ = odo.dead_reckon(x0, y0, th0)
     rows.append(("dead reckoning", stats(errors_at(gt, odo.t, dx, dy))))
 
@@ -119,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def print_segments(hmap: hallsnap.HallwayMap, match: hallsnap.PathMatch) -> None:
+def print_segments(match: hallsnap.PathMatch) -> None:
+    hmap = match.hmap  # the map snapped onto, with its turnaround points
     for s in match.result.segments:
         seg = s.segment
         print(

@@ -9,6 +9,7 @@ from conftest import toy_map
 from hallsnap import OdometryNoise, snap_odometry, start_at_node, walk_odometry
 from hallsnap.calibrate import Calibration, Estimate, calibrate, correct, estimate_systematic
 from hallsnap.io import read_map
+from hallsnap.pipeline import route_ids
 from hallsnap.simulate import random_walk
 
 SENSOR = OdometryNoise(
@@ -40,7 +41,7 @@ def test_known_scales_come_back_within_one_percent(seed: int) -> None:
     assert c.turn_scale_right.value == pytest.approx(1.06, rel=0.01)
     assert c.drift_rad_s.value == pytest.approx(0.002, abs=0.001)
     assert 0 < c.turn_scale_left.stderr < 0.02
-    assert [hmap.ids[i] for i in done.match.result.intersections] == [hmap.ids[i] for i in walk]
+    assert route_ids(done.match) == [hmap.ids[i] for i in walk]
 
 
 def test_a_perfect_sensor_needs_no_correction(rng: np.random.Generator) -> None:

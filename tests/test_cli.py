@@ -515,8 +515,22 @@ def test_alternatives_come_with_confidences(grid_files: tuple[Path, Path], tmp_p
     assert found[0]["intersections"] == ["00", "01", "02", "12", "11"]
     assert [a["score"] for a in found] == sorted(a["score"] for a in found)
     assert sum(a["confidence"] for a in found) == pytest.approx(1.0)
+    # without --open-end, stopping at a turnaround point (short of 11, after 12) costs a
+    # prior (STOP_COST), so the walk that ends at 11 keeps most of the confidence
     assert found[0]["confidence"] > 0.9
     assert len({tuple(a["intersections"]) for a in found}) == 4
+
+
+def test_alternatives_without_turnarounds_end_at_intersections(
+    grid_files: tuple[Path, Path], tmp_path: Path
+) -> None:
+    out = tmp_path / "out"
+    argv = ["snap", *map(str, grid_files), "--start", "00", "--heading", "0"]
+    more = ["--alternatives", "4", "--turnarounds", "0", "--no-plot"]
+    assert main([*argv, *more, "--out", str(out)]) == 0
+    found = json.loads((out / "summary.json").read_text())["alternatives"]
+    assert found[0]["intersections"] == ["00", "01", "02", "12", "11"]
+    assert found[0]["confidence"] > 0.9
 
 
 def test_start_auto_localises_the_walk(tmp_path: Path) -> None:

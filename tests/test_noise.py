@@ -6,6 +6,7 @@ import pytest
 from conftest import toy_map
 from hallsnap import Odometry, snap_odometry, start_at_node, walk_odometry
 from hallsnap.noise import estimate_noise, noise_of
+from hallsnap.pipeline import route_ids
 
 
 def test_robust_summary_ignores_one_outlier() -> None:
@@ -48,10 +49,16 @@ def test_a_wrong_snap_forced_by_a_corrupted_segment_is_flagged(
     x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
     on = (np.abs(y) < 1e-6) & (x > 0.5) & (x < 9.5) & (odo.dm > 0)
     dm = np.where(on, odo.dm * 1.6, odo.dm)
+    # the paper's greedy search on the paper's map: with turnaround points it would end
+    # the long segment exactly 16 m along, mid-hallway, and go wrong differently
     run = snap_odometry(
-        hmap, Odometry(odo.t, dm, odo.dr), start_at_node(hmap, "00", 0.0), method="greedy"
+        hmap,
+        Odometry(odo.t, dm, odo.dr),
+        start_at_node(hmap, "00", 0.0),
+        method="greedy",
+        turnaround_spacing_m=None,
     )
-    assert [hmap.ids[i] for i in run.result.intersections][:3] == ["00", "01", "02"]
+    assert route_ids(run)[:3] == ["00", "01", "02"]
     noise = noise_of(run.result)
     corrupted = next(
         k for k, s in enumerate(run.segments) if s.i_start <= np.flatnonzero(on)[0] < s.i_end

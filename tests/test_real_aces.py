@@ -9,6 +9,7 @@ import pytest
 
 import hallsnap
 from hallsnap.io import read_map
+from hallsnap.pipeline import route_ids
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -49,7 +50,7 @@ def test_the_route_follows_the_ground_truth(aces) -> None:  # type: ignore[no-un
     run = hallsnap.snap_odometry(
         hmap, odo, hallsnap.start_at_pose(hmap, *gt[0, 1:]), open_end=True
     )
-    route = [hmap.ids[i] for i in run.result.intersections]
+    route = route_ids(run)
     assert route[:9] == ["A2", "A3", "B3", "C3", "C2", "C1", "B1", "A1", "A2"]
 
 
@@ -60,7 +61,7 @@ def test_side_trips_place_the_keyframes_the_segmentation_merges_away(aces) -> No
     run = hallsnap.snap_odometry(
         hmap, odo, hallsnap.start_at_pose(hmap, *gt[0, 1:]), open_end=True
     )
-    on_runs = hallsnap.place_samples(hmap, odo, run.result, open_end=True, side_trip_m=np.inf)
+    on_runs = hallsnap.place_samples(run.hmap, odo, run.result, open_end=True, side_trip_m=np.inf)
     trips = ((gt[:, 0] > 35) & (gt[:, 0] < 39)) | ((gt[:, 0] > 1200) & (gt[:, 0] < 1218))
     kept = errors(gt[trips], on_runs.t, on_runs.x, on_runs.y)
     moved = errors(gt[trips], run.path.t, run.path.x, run.path.y)

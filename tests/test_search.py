@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from conftest import TOY_WALKS, toy_map
 from hallsnap import HallwayMap, Segment, snap, snap_odometry, start_at_node, walk_odometry
+from hallsnap.pipeline import route_ids
 from hallsnap.search.beam import beam
 from hallsnap.search.metrics import relative_similarity
 from hallsnap.simulate import random_walk, walk_headings
@@ -49,7 +50,7 @@ def test_noise_free_odometry_recovers_the_walk(
     run = snap_odometry(
         hmap, odo, start_at_node(hmap, walk[0], np.radians(heading)), method=method
     )
-    assert [hmap.ids[i] for i in run.result.intersections] == walk
+    assert route_ids(run) == walk
     assert run.result.method == method
 
 

@@ -18,6 +18,7 @@ from hallsnap import (
     start_at_pose,
     walk_odometry,
 )
+from hallsnap.pipeline import route_ids
 
 
 def seg(k: int, length: float, turn_deg: float) -> Segment:
@@ -41,10 +42,16 @@ def test_noise_free_odometry_recovers_the_walk(
     hmap = toy_map(name)
     walk, heading = TOY_WALKS[name]
     odo = walk_odometry(hmap, walk, rng=rng, start_heading_rad=np.radians(heading))
+    # ... and with the distance metric a run ties with its prefix ending at a turnaround
+    # point too, so that metric snaps onto the map alone
     run = snap_odometry(
-        hmap, odo, start_at_node(hmap, walk[0], np.radians(heading)), metric=metric
+        hmap,
+        odo,
+        start_at_node(hmap, walk[0], np.radians(heading)),
+        metric=metric,
+        turnaround_spacing_m=None if metric == "distance" else 2.0,
     )
-    assert ids(hmap, run.result.intersections) == walk
+    assert route_ids(run) == walk
     assert run.result.score == pytest.approx(0.0, abs=1e-6)
 
 
@@ -69,7 +76,7 @@ def test_moderate_drift_still_recovers_the_walk(name: str, rng: np.random.Genera
         stop_probability=0.5,
     )
     run = snap_odometry(hmap, odo, start_at_node(hmap, walk[0], np.radians(heading)))
-    assert ids(hmap, run.result.intersections) == walk
+    assert route_ids(run) == walk
 
 
 def test_a_segment_passes_straight_through_intersections() -> None:
@@ -191,7 +198,7 @@ def test_backing_up_a_hallway_is_a_reversal(rng: np.random.Generator) -> None:
     dm[(t >= 33) & (t < 48)] = 0.1
     odo = Odometry(t, dm, dr)
     run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0))
-    assert ids(hmap, run.result.intersections)[:2] == ["A", "B"]
+    assert route_ids(run)[:2] == ["A", "B"]
     assert run.segments[1].length_m < 0
     x = run.path.x
     assert x[int(np.argmin(np.abs(t - 26)))] < 20  # it really backed up
@@ -223,7 +230,9 @@ def test_reversing_samples_are_placed_backwards() -> None:
     run = snap_odometry(
         hmap, Odometry(t, dm, np.zeros(t.size)), start_at_node(hmap, "A", 0.0), open_end=True
     )
-    assert [hmap.ids[i] for i in run.result.intersections] == ["A", "B", "A"]
+    # it stops at a turnaround point, after the last intersection it reached
+    assert route_ids(run) == ["A", "B"]
+    assert run.hmap.ids[run.result.intersections[-1]] == "A~B@10"
     x = run.path.x
     assert x[int(np.argmin(np.abs(t - 20)))] == pytest.approx(20.0, abs=0.2)
     assert x[int(np.argmin(np.abs(t - 25)))] == pytest.approx(15.0, abs=0.6)

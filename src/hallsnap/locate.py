@@ -90,7 +90,10 @@ def locate_readings(hmap: HallwayMap, path: SnappedPath, t: ArrayLike) -> Locate
     Parameters
     ----------
     hmap : HallwayMap
-        The map the path was snapped onto.
+        The map whose hallways the readings are put on: the one the path was snapped
+        onto, or the caller's map without its turnaround points (each stretch of path is
+        matched to the nearest hallway, so both place readings alike; the caller's map
+        names the building's hallways, as ``hallsnap snap`` does).
     path : SnappedPath
         From :func:`hallsnap.place_samples` or :func:`hallsnap.io.read_path`.
     t : array_like, shape (k,)

@@ -38,6 +38,7 @@ IntArray = NDArray[np.int64]
 
 MIN_HALLWAY_M = 1e-3
 NEAR_M = 0.5  # hallways this much farther than the nearest may still hold a start pose
+TURNAROUND_STRAIGHT_RAD = 1e-6  # a turnaround point's hallways meet at least pi minus this
 
 
 A = TypeVar("A", bound=NDArray[Any])
@@ -132,18 +133,25 @@ class HallwayMap:
         Pairs of intersection indices, one row per hallway, undirected.
     name : str, optional
         A label for plots and reports.
+    turnaround : ndarray of bool, shape (n,), optional
+        Which points are *turnaround points*: not intersections of the building but points
+        in the middle of a hallway where the device may turn back (see
+        :meth:`with_turnaround_points`).  Each joins exactly two hallways in a straight
+        line.  Default: none (an empty array is taken as all False).
 
     Raises
     ------
     MapError
         No intersections or hallways, duplicate ids, non-finite coordinates, an index out
-        of range, a self-loop, a zero-length or duplicate hallway.
+        of range, a self-loop, a zero-length or duplicate hallway, a ``turnaround`` of the
+        wrong shape or one that does not join two hallways in a straight line.
     """
 
     ids: tuple[str, ...]
     xy_m: FloatArray
     hallways: IntArray
     name: str = ""
+    turnaround: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=np.bool_))
     _index: dict[str, int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -151,8 +159,10 @@ class HallwayMap:
         edges = np.array(self.hallways, dtype=np.int64, copy=True).reshape(-1, 2)
         _check_points(self.ids, xy)
         _check_hallways(self.ids, xy, edges)
+        turn = _check_turnaround(self.ids, xy, edges, self.turnaround)
         object.__setattr__(self, "xy_m", _readonly(xy))
         object.__setattr__(self, "hallways", _readonly(edges))
+        object.__setattr__(self, "turnaround", _readonly(turn))
         object.__setattr__(self, "_index", {k: i for i, k in enumerate(self.ids)})
 
     @classmethod
@@ -270,6 +280,60 @@ class HallwayMap:
         turn = turn[(came != leave) & (turn > np.radians(straight_tolerance_deg))]
         return min(np.pi, float(turn.min(initial=np.inf)))
 
+    def with_turnaround_points(self, *, spacing_m: float) -> HallwayMap:
+        """A copy of the map with turnaround points every ``spacing_m`` along its hallways.
+
+        A device that turns back in the middle of a hallway cannot be snapped onto a map
+        whose runs all end at intersections.  A turnaround point joins two pieces of one
+        hallway in a straight line, so a search can only pass straight through it or turn
+        back there.  Each hallway of length ``L`` is cut into ``round(L / spacing_m)``
+        equal pieces (so 0.83 to 1.25 ``spacing_m`` long); hallways shorter than
+        ``2 * spacing_m`` are not cut, since a point on them would be less than a spacing
+        from an intersection where the device can already turn back.
+
+        The result keeps the map's points (with their indices, ids and flags) first, then
+        the new points hallway by hallway, each hallway's from its first end (as
+        :attr:`hallways` lists it) to its second.  Their ids name the hallway's ends and the
+        distance from the first, ``"A~B@7.5"`` (to 0.1 m, finer for spacings under 0.2 m).
+        The pieces of a hallway take its place in :attr:`hallways`, in order, each from the
+        end nearer the hallway's first end; uncut hallways are kept as they are.
+
+        Parameters
+        ----------
+        spacing_m : float, keyword-only
+            The distance wanted between turnaround points, metres.
+
+        Raises
+        ------
+        MapError
+            If ``spacing_m`` is not a positive finite number, or a new id is already used.
+
+        Examples
+        --------
+        >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 15, 0), ("C", 15, 3)],
+        ...                                [("A", "B"), ("B", "C")], name="L")
+        >>> fine = hmap.with_turnaround_points(spacing_m=5.0)
+        >>> fine.ids, fine.turnaround.tolist()
+        (('A', 'B', 'C', 'A~B@5', 'A~B@10'), [False, False, False, True, True])
+        >>> [(fine.ids[i], fine.ids[j]) for i, j in fine.hallways.tolist()]
+        [('A', 'A~B@5'), ('A~B@5', 'A~B@10'), ('A~B@10', 'B'), ('B', 'C')]
+        """
+        if not (np.isfinite(spacing_m) and spacing_m > 0):
+            raise MapError(f"spacing_m: expected a positive finite distance, got {spacing_m}")
+        length = self.hallway_lengths_m()
+        pieces = np.where(length >= 2 * spacing_m, np.round(length / spacing_m), 1)
+        pieces = pieces.astype(np.int64)
+        new = pieces - 1  # points inside each hallway
+        hall = np.repeat(np.arange(length.size, dtype=np.int64), new)
+        k = _ranges(np.ones(length.size, dtype=np.int64), new)  # 1 .. pieces - 1
+        fraction = k / pieces[hall]
+        a, b = self.xy_m[self.hallways[hall, 0]], self.xy_m[self.hallways[hall, 1]]
+        xy = np.vstack([self.xy_m, a + (b - a) * fraction[:, None]])
+        ids = (*self.ids, *_turnaround_ids(self, hall, fraction * length[hall], spacing_m))
+        chain = _hallway_chains(self.hallways, pieces, len(self))
+        turn = np.concatenate([self.turnaround, np.ones(hall.size, dtype=np.bool_)])
+        return HallwayMap(ids, xy, chain, name=self.name, turnaround=turn)
+
     def locate_pose(self, x_m: float, y_m: float, heading_rad: float) -> PoseOnHallway:
         """Project a pose onto the hallway it most plausibly lies on.
 
@@ -333,6 +397,73 @@ def _check_points(ids: Sequence[str], xy: FloatArray) -> None:
         raise MapError(
             f"intersection {ids[bad[0]]!r}: expected finite x and y, got {xy[bad[0]].tolist()}"
         )
+
+
+def _check_turnaround(
+    ids: Sequence[str], xy: FloatArray, edges: IntArray, turnaround: NDArray[Any]
+) -> NDArray[np.bool_]:
+    """The turnaround flags as a fresh boolean array, checked (see :class:`HallwayMap`)."""
+    flags = np.array(turnaround, copy=True).reshape(-1)
+    if flags.size == 0:
+        return np.zeros(len(ids), dtype=np.bool_)
+    if flags.shape != (len(ids),) or flags.dtype.kind not in "bi":
+        raise MapError(
+            f"turnaround: expected {len(ids)} booleans (one per point), got "
+            f"{flags.size} of type {flags.dtype}"
+        )
+    flags = flags.astype(np.bool_)
+    degree = np.bincount(edges.ravel(), minlength=len(ids))
+    bad = np.flatnonzero(flags & (degree != 2))
+    if bad.size:
+        raise MapError(
+            f"turnaround point {ids[bad[0]]!r}: expected exactly two hallways, got "
+            f"{degree[bad[0]]}"
+        )
+    src = np.concatenate([edges[:, 0], edges[:, 1]])
+    dst = np.concatenate([edges[:, 1], edges[:, 0]])
+    mine = flags[src]
+    order = np.argsort(src[mine], kind="stable")
+    node, other = src[mine][order].reshape(-1, 2), dst[mine][order].reshape(-1, 2)
+    d1, d2 = xy[other[:, 0]] - xy[node[:, 0]], xy[other[:, 1]] - xy[node[:, 0]]
+    bend = np.abs(wrap_angle(np.arctan2(d1[:, 1], d1[:, 0]) - np.arctan2(d2[:, 1], d2[:, 0])))
+    crooked = np.flatnonzero(bend < np.pi - TURNAROUND_STRAIGHT_RAD)
+    if crooked.size:
+        k = crooked[0]
+        raise MapError(
+            f"turnaround point {ids[node[k, 0]]!r}: expected its two hallways in a straight "
+            f"line, they meet at {np.degrees(bend[k]):.1f} degrees"
+        )
+    return flags
+
+
+def _turnaround_ids(
+    hmap: HallwayMap, hall: IntArray, offset_m: FloatArray, spacing_m: float
+) -> list[str]:
+    """``"A~B@7.5"`` for each new point: its hallway's ends and its distance from the first."""
+    digits = max(1, int(np.ceil(-np.log10(spacing_m / 2))))
+    ends = np.asarray(hmap.ids, dtype=object)[hmap.hallways[hall]]
+    text = np.char.mod(f"%.{digits}f", offset_m)
+    text = np.char.rstrip(np.char.rstrip(text, "0"), ".")  # 7.50 -> 7.5, 8.0 -> 8
+    names = ends[:, 0] + "~" + ends[:, 1] + "@" + text.astype(object)
+    return [str(n) for n in names]
+
+
+def _hallway_chains(hallways: IntArray, pieces: IntArray, n: int) -> IntArray:
+    """The pieces of every hallway cut into ``pieces`` (see ``with_turnaround_points``).
+
+    Hallway ``(i, j)`` becomes ``(i, p1), (p1, p2), ..., (pk, j)``, where the new points
+    are numbered from ``n`` on, hallway by hallway.
+    """
+    size = pieces + 1  # points along each hallway, ends included
+    first = np.cumsum(size) - size
+    chain = np.empty(int(size.sum()), dtype=np.int64)
+    inside = np.ones(chain.size, dtype=np.bool_)
+    inside[first] = inside[first + pieces] = False
+    chain[first], chain[first + pieces] = hallways[:, 0], hallways[:, 1]
+    chain[inside] = n + np.arange(int(inside.sum()), dtype=np.int64)
+    last = np.zeros(chain.size, dtype=np.bool_)
+    last[first + pieces] = True
+    return np.column_stack([chain[:-1], chain[1:]])[~last[:-1]]
 
 
 def _check_hallways(ids: Sequence[str], xy: FloatArray, edges: IntArray) -> None:

@@ -35,8 +35,9 @@ from hallsnap.io.results import path_geojson, summary_dict, write_path_csv
 from hallsnap.locate import Located, locate_readings
 from hallsnap.map import HallwayMap
 from hallsnap.path import SnappedPath
-from hallsnap.pipeline import PathMatch
+from hallsnap.pipeline import PathMatch, route_ids
 from hallsnap.search import Ranked
+from hallsnap.turnarounds import waypoints
 
 __all__ = [
     "LOCATE_FILES",
@@ -44,6 +45,7 @@ __all__ = [
     "Corrections",
     "LocatedReadings",
     "calibration_dict",
+    "path_changed",
     "write_located",
     "write_noise",
     "write_snap",
@@ -73,17 +75,21 @@ def write_snap(
     calibrated: Calibrated | None = None,
     ranked: Sequence[Ranked] = (),
 ) -> None:
-    """Stage the files of a snap; ``summary.json`` records which map was used."""
+    """Stage the files of a snap; ``summary.json`` records which map was used.
+
+    ``hmap`` is the map to draw (the caller's, without turnaround points); ids come from
+    the map snapped onto, ``match.hmap``, which ``ranked`` must have been found on too.
+    """
     report = _start_report(files, hmap, match) if plot else None
     try:
-        summary = {**summary_dict(hmap, match.result), "map_file": str(map_file.resolve())}
+        summary = {**summary_dict(match), "map_file": str(map_file.resolve())}
         if calibrated is not None:
-            summary["calibration"] = calibration_dict(hmap, calibrated)
+            summary["calibration"] = calibration_dict(calibrated)
         if ranked:
-            summary["alternatives"] = [alternative_dict(hmap, r) for r in ranked]
+            summary["alternatives"] = [alternative_dict(match.hmap, r) for r in ranked]
         files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
         write_path_csv(files.path("path.csv"), match.path)
-        geo = path_geojson(hmap, match.result, match.path)
+        geo = path_geojson(match)
         files.path("path.geojson").write_text(json.dumps(geo) + "\n")
     except BaseException:
         if report is not None:
@@ -116,27 +122,36 @@ def write_located(
 
 
 def alternative_dict(hmap: HallwayMap, ranked: Ranked) -> dict[str, object]:
-    """One entry of ``"alternatives"``: the path, its score and its confidence."""
+    """One entry of ``"alternatives"``: the path, its score and its confidence.
+
+    ``hmap`` is the map the alternatives were found on (``PathMatch.hmap``); the
+    intersections are listed as in ``summary.json`` (see :func:`hallsnap.turnarounds.waypoints`).
+    """
     nodes = [ranked.start.node, *(n for s in ranked.segments for n in s.nodes[1:])]
     return {
-        "intersections": [hmap.ids[i] for i in nodes],
+        "intersections": [hmap.ids[i] for i in waypoints(hmap, nodes)],
         "score": ranked.score,
         "confidence": ranked.confidence,
     }
 
 
-def calibration_dict(hmap: HallwayMap, calibrated: Calibrated) -> dict[str, object]:
+def calibration_dict(calibrated: Calibrated) -> dict[str, object]:
     """The ``"calibration"`` section: the estimates, each round, and what changed."""
-    before, after = calibrated.first.result, calibrated.corrected.result
+    first, corrected = calibrated.first, calibrated.corrected
     return {
         **calibrated.calibration.as_dict(),
         "accepted": calibrated.accepted,
         "rounds": [c.as_dict() for c in calibrated.history],
-        "score_before": before.score,
-        "score_after": after.score,
-        "path_changed": before.intersections != after.intersections,
-        "intersections_before": [hmap.ids[i] for i in before.intersections],
+        "score_before": first.result.score,
+        "score_after": corrected.result.score,
+        "path_changed": path_changed(calibrated),
+        "intersections_before": route_ids(first),
     }
+
+
+def path_changed(calibrated: Calibrated) -> bool:
+    """Whether the corrected log's path differs from the first (its waypoints do)."""
+    return route_ids(calibrated.first) != route_ids(calibrated.corrected)
 
 
 def write_noise(files: OutputSet, corrections: Corrections, *, title: str) -> bool:

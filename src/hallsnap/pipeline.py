@@ -1,5 +1,12 @@
 """The whole job in one call: segment an odometry log, snap it, place every sample.
 
+A device may turn back in the middle of a hallway.  :func:`snap_odometry` therefore
+snaps, by default, onto a copy of the map with a turnaround point every 2 m along every
+hallway (:meth:`HallwayMap.with_turnaround_points`); the match keeps that map
+(:attr:`PathMatch.hmap`), since its result's indices refer to it.
+:mod:`hallsnap.turnarounds` reads a match back in terms of the building: its
+intersections, and where it turned back between them.
+
 Examples
 --------
 >>> import numpy as np
@@ -9,8 +16,10 @@ Examples
 ...     [("A", "B"), ("B", "C"), ("B", "D")])
 >>> odo = walk_odometry(hmap, ["A", "B", "D"], rng=np.random.default_rng(0))
 >>> run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0))
->>> [hmap.ids[i] for i in run.result.intersections], len(run.path) == len(odo)
-(['A', 'B', 'D'], True)
+>>> [run.hmap.ids[i] for i in waypoints(run.hmap, run.result.intersections)]
+['A', 'B', 'D']
+>>> len(run.path) == len(odo)
+True
 """
 
 from __future__ import annotations
@@ -18,14 +27,28 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from hallsnap.corridors import merge_length_m, turn_threshold_rad
+from hallsnap.errors import SnapError
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
-from hallsnap.search import Method, Metric, SnapResult, Start, snap
+from hallsnap.search import Method, Metric, Ranked, SnapResult, Start, alternatives, snap
 from hallsnap.segment import Segment, segment_turns
+from hallsnap.turnarounds import anchor_starts, waypoints
 
-__all__ = ["PathMatch", "merge_length_m", "snap_odometry", "turn_threshold_rad"]
+__all__ = [
+    "TURNAROUND_SPACING_M",
+    "PathMatch",
+    "merge_length_m",
+    "route_alternatives",
+    "route_ids",
+    "snap_odometry",
+    "turn_threshold_rad",
+]
+
+TURNAROUND_SPACING_M = 2.0
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -42,12 +65,16 @@ class PathMatch:
         The run chosen for each segment.
     path : SnappedPath
         A map pose for every odometry sample.
+    hmap : HallwayMap
+        The map ``result``'s indices refer to: the map snapped onto, with its turnaround
+        points if any (the caller's map's points keep their indices in it).
     """
 
     odometry: Odometry
     segments: tuple[Segment, ...]
     result: SnapResult
     path: SnappedPath
+    hmap: HallwayMap
 
 
 def snap_odometry(
@@ -64,6 +91,7 @@ def snap_odometry(
     settle_m: float = 3.0,
     open_end: bool = False,
     beam_width: int = 5,
+    turnaround_spacing_m: float | None = TURNAROUND_SPACING_M,
 ) -> PathMatch:
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
@@ -72,12 +100,50 @@ def snap_odometry(
     taken for a turn.  ``min_length_m`` defaults to :func:`merge_length_m`: turns closer
     together than a fraction of the shortest corridor piece between two meetings are one
     turn done in several goes.  Both ignore door stubs, rooms and small bends, so a map
-    built from an occupancy grid gets the defaults of the same map drawn by hand.  The other
-    keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``, ``min_length_m``,
-    ``settle_m``), :func:`hallsnap.snap` (``starts``, which may be ``None`` for an unknown
-    start, ``method``, ``metric``, ``straight_tolerance_deg``, ``open_end``,
-    ``beam_width``) and :func:`hallsnap.place_samples` (``open_end``).
+    built from an occupancy grid gets the defaults of the same map drawn by hand.
+
+    With ``turnaround_spacing_m`` (metres, default 2; ``None``: off), the log is snapped
+    onto ``hmap.with_turnaround_points(spacing_m=turnaround_spacing_m)``, so that the
+    device may turn back in the middle of a hallway; the defaults above still come from
+    ``hmap``, and ``starts`` (made on ``hmap``) are moved onto that map by
+    :func:`~hallsnap.turnarounds.anchor_starts`.  The match's :attr:`~PathMatch.hmap` is
+    the map snapped onto.  Greedy search (the paper's) does without: it would stop at the
+    first turnaround point whose distance fits, and cannot recover from stopping short.
+
+    The other keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
+    ``min_length_m``, ``settle_m``), :func:`hallsnap.snap` (``starts``, which may be
+    ``None`` for an unknown start, ``method``, ``metric``, ``straight_tolerance_deg``,
+    ``open_end``, ``beam_width``) and :func:`hallsnap.place_samples` (``open_end``).
+
+    Raises
+    ------
+    SnapError
+        If ``turnaround_spacing_m`` is neither ``None`` nor a positive finite number (and
+        as :func:`hallsnap.snap` does).
+
+    Examples
+    --------
+    A device drives 12 m into a 30 m hallway, turns back and returns:
+
+    >>> from hallsnap import HallwayMap, Odometry, start_at_node
+    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 30, 0)], [("A", "B")])
+    >>> t = np.arange(49.0)
+    >>> dm = np.r_[0, np.full(24, 0.5), np.full(24, 0.5)]
+    >>> dr = np.zeros(49)
+    >>> dr[25] = np.pi
+    >>> run = snap_odometry(hmap, Odometry(t, dm, dr), start_at_node(hmap, "A", 0.0))
+    >>> [run.hmap.ids[i] for i in waypoints(run.hmap, run.result.intersections)]
+    ['A', 'A~B@12', 'A']
+    >>> float(run.path.x.max())
+    12.0
     """
+    if turnaround_spacing_m is not None and not (
+        np.isfinite(turnaround_spacing_m) and turnaround_spacing_m > 0
+    ):
+        raise SnapError(
+            "turnaround_spacing_m: expected a positive finite distance or None, "
+            f"got {turnaround_spacing_m}"
+        )
     segments = segment_turns(
         odometry,
         window_s=window_s,
@@ -85,15 +151,107 @@ def snap_odometry(
         min_length_m=merge_length_m(hmap) if min_length_m is None else min_length_m,
         settle_m=settle_m,
     )
+    on = hmap
+    if turnaround_spacing_m is not None and Method(method) is not Method.GREEDY:
+        on = hmap.with_turnaround_points(spacing_m=turnaround_spacing_m)
     result = snap(
-        hmap,
+        on,
         segments,
-        starts,
+        anchor_starts(on, starts),
         method=method,
         metric=metric,
         straight_tolerance_deg=straight_tolerance_deg,
         open_end=open_end,
         beam_width=beam_width,
     )
-    path = place_samples(hmap, odometry, result, open_end=open_end)
-    return PathMatch(odometry, segments, result, path)
+    path = place_samples(_with_whole_hallways(on, hmap), odometry, result, open_end=open_end)
+    return PathMatch(odometry, segments, result, path, on)
+
+
+def _with_whole_hallways(on: HallwayMap, hmap: HallwayMap) -> HallwayMap:
+    """``on`` (``hmap`` with turnaround points) with ``hmap``'s cut hallways added whole.
+
+    For placing samples only: a side trip into a hallway at one of a run's intersections
+    is placed on the hallway (:mod:`hallsnap.side_trips`), and on ``on`` alone that would
+    be its first piece, so that a trip deeper than a spacing would stop short.
+    """
+    if on is hmap:
+        return on
+    n = len(on)
+    key = np.sort(hmap.hallways, axis=1) @ np.array([n, 1])
+    kept = np.isin(key, np.sort(on.hallways, axis=1) @ np.array([n, 1]))
+    if kept.all():
+        return on
+    every = np.vstack([on.hallways, hmap.hallways[~kept]])
+    return HallwayMap(on.ids, on.xy_m, every, name=on.name, turnaround=on.turnaround)
+
+
+def route_alternatives(
+    match: PathMatch,
+    starts: Sequence[Start] | None,
+    n: int,
+    *,
+    straight_tolerance_deg: float = 10.0,
+    open_end: bool = False,
+    beam_width: int | None = None,
+) -> list[Ranked]:
+    """The ``n`` best distinct routes of a match's log, with their confidence.
+
+    :func:`hallsnap.search.alternatives` on the map snapped onto (``match.hmap``, with
+    ``starts`` moved onto it by :func:`~hallsnap.turnarounds.anchor_starts`), ranked by the
+    cost ``match`` was found by.  Paths with the same
+    :func:`~hallsnap.turnarounds.waypoints` (on a map with turnaround points, those that
+    differ only in where before their first intersection they start, or where after their
+    last one they stop) are one route: it gets the best one's path and score and the sum
+    of their confidences.  Every path ``beam_width`` wide (default ``max(20, 4 n)``) is a
+    candidate; the confidences are renormalised over the ``n`` routes listed.
+
+    Examples
+    --------
+    >>> from hallsnap import HallwayMap, start_at_node, walk_odometry
+    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 20, 0), ("C", 20, 10),
+    ...                                 ("D", 20, -10)], [("A", "B"), ("B", "C"), ("B", "D")])
+    >>> odo = walk_odometry(hmap, ["A", "B", "C"], rng=np.random.default_rng(0))
+    >>> starts = start_at_node(hmap, "A", 0.0)
+    >>> run = snap_odometry(hmap, odo, starts)
+    >>> found = route_alternatives(run, starts, 2)
+    >>> [([run.hmap.ids[s.nodes[-1]] for s in r.segments], round(r.confidence, 2))
+    ...  for r in found]
+    [(['B', 'C'], 0.92), (['B', 'B~C@8'], 0.08)]
+    """
+    width = beam_width or max(20, 4 * n)
+    ranked = alternatives(
+        match.hmap,
+        match.segments,
+        anchor_starts(match.hmap, starts),
+        width,
+        metric=match.result.metric,
+        straight_tolerance_deg=straight_tolerance_deg,
+        open_end=open_end,
+        beam_width=width,
+    )
+    routes: dict[tuple[int, ...], list[Ranked]] = {}
+    for r in ranked:  # best first
+        nodes = [r.start.node, *(k for s in r.segments for k in s.nodes[1:])]
+        routes.setdefault(waypoints(match.hmap, nodes), []).append(r)
+    best = list(routes.values())[:n]
+    total = sum(r.confidence for group in best for r in group)
+    return [
+        Ranked(g[0].start, g[0].segments, g[0].score, sum(r.confidence for r in g) / total)
+        for g in best
+    ]
+
+
+def route_ids(match: PathMatch) -> list[str]:
+    """The ids of a match's :func:`waypoints`: its path through the building.
+
+    Examples
+    --------
+    >>> from hallsnap import HallwayMap, start_at_pose, walk_odometry
+    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 20, 0), ("C", 20, 10)],
+    ...                                [("A", "B"), ("B", "C")])
+    >>> odo = walk_odometry(hmap, ["A", "B", "C"], rng=np.random.default_rng(0))
+    >>> route_ids(snap_odometry(hmap, odo, start_at_pose(hmap, 0.5, 0.0, 0.0)))
+    ['A', 'B', 'C']
+    """
+    return [match.hmap.ids[i] for i in waypoints(match.hmap, match.result.intersections)]

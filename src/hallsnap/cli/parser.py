@@ -312,6 +312,14 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         help="turns closer than this merge into one (default: 30%% of the shortest hallway)",
     )
     p.add_argument(
+        "--turnarounds",
+        type=_fraction,
+        default=2.0,
+        metavar="M",
+        help="let the device turn back in the middle of a hallway, at points this far "
+        "apart (default 2 m; 0: only at intersections; not with --method greedy)",
+    )
+    p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
     )
     p.add_argument("--no-plot", action="store_true", help="do not draw report.png")

@@ -39,17 +39,18 @@ from hallsnap.outputs import (
     SNAP_FILES,
     Corrections,
     LocatedReadings,
+    path_changed,
     write_located,
     write_noise,
     write_snap,
 )
-from hallsnap.pipeline import PathMatch, snap_odometry
+from hallsnap.pipeline import PathMatch, route_alternatives, route_ids, snap_odometry
 from hallsnap.search import (
     Start,
-    alternatives,
     start_at_node,
     start_at_pose,
 )
+from hallsnap.turnarounds import turnarounds
 
 
 def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...] | None:
@@ -91,6 +92,7 @@ def _run(
         min_length_m=args.min_length,
         open_end=args.open_end,
         beam_width=max(1, args.beam_width),
+        turnaround_spacing_m=args.turnarounds or None,
     )
     if not getattr(args, "calibrate", False):
         return snapper(odometry), None
@@ -121,12 +123,10 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     match, calibrated = _run(hmap, args.odometry, starts, args)
     ranked = []
     if args.alternatives:
-        ranked = alternatives(
-            hmap,
-            match.segments,
+        ranked = route_alternatives(
+            match,
             starts,
             args.alternatives,
-            metric=match.result.metric,  # ranked by the cost the path itself was found by
             straight_tolerance_deg=args.straight_tolerance,
             open_end=args.open_end,
             beam_width=max(20, 4 * args.alternatives, args.beam_width),
@@ -155,7 +155,7 @@ def _print_snap(done: _SnapRun, units: str | None) -> None:
     print(_describe(done.hmap, done.match))
     print(_describe_noise(noise_of(done.match.result)))
     if done.calibrated is not None:
-        print(_describe_calibration(done.hmap, done.calibrated))
+        print(_describe_calibration(done.calibrated))
     if done.found is not None:
         print(_describe_located(done.hmap, done.found, units))
     print(_wrote(done.files))
@@ -243,14 +243,14 @@ def _describe_noise(noise: NoiseEstimate) -> str:
     return "\n".join(lines)
 
 
-def _describe_calibration(hmap: HallwayMap, calibrated: Calibrated) -> str:
+def _describe_calibration(calibrated: Calibrated) -> str:
     c = calibrated.calibration
 
     def show(e: Estimate, scale: float = 1.0, digits: int = 3) -> str:
         return f"{e.value * scale:.{digits}f} +- {e.stderr * scale:.{digits}f}"
 
     before, after = calibrated.first.result, calibrated.corrected.result
-    changed = "changed" if before.intersections != after.intersections else "unchanged"
+    changed = "changed" if path_changed(calibrated) else "unchanged"
     verdict = (
         ""
         if calibrated.accepted
@@ -299,8 +299,11 @@ def _map_of(path_csv: Path) -> Path:
 
 def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     r = match.result
-    ids = [hmap.ids[i] for i in r.intersections]
+    ids = route_ids(match)
     route = " > ".join(ids if len(ids) <= 16 else [*ids[:8], "...", *ids[-7:]])
+    back = turnarounds(match)
+    if back:
+        route += f" ({len(back)} turnaround{'s' if len(back) != 1 else ''} mid-hallway)"
     motion = np.median([abs(s.motion_error) for s in r.segments]) * 100
     rotation = np.degrees(np.median([abs(s.rotation_error_rad) for s in r.segments]))
     return "\n".join(
@@ -369,7 +372,7 @@ def _demo(args: argparse.Namespace) -> int:
             f"the coldest metre of hallway is {np.hypot(*(cold - spot)):.1f} m from the "
             f"draughty window at ({spot[0]:g}, {spot[1]:g}): see values.png"
         )
-    ids = [hmap.ids[i] for i in match.result.intersections]
+    ids = route_ids(match)
     if ids == truth["intersections"]:
         print(f"the path found is the known walk ({len(ids)} intersections)")
         return 0

@@ -1,8 +1,9 @@
 """A snap's outputs: ``summary.json``, ``path.csv`` and ``path.geojson``.
 
 - ``summary.json``: the method, the metric, the intersections in order (the start first,
-  those passed straight through included), the score, and one record per segment with its
-  times, the run it was snapped to and the corrections the snap needed.
+  those passed straight through included), where the path turned back between
+  intersections, the score, and one record per segment with its times, the run it was
+  snapped to and the corrections the snap needed.
 - ``path.csv``: ``t,x,y,theta``, one row per odometry sample (metres, radians).
 - ``path.geojson``: the path as a LineString (metres in the map frame, with the time of
   each vertex) and the intersections passed as Points.
@@ -24,27 +25,46 @@ from hallsnap.io.textfmt import write_csv
 from hallsnap.map import HallwayMap
 from hallsnap.noise import noise_of
 from hallsnap.path import SnappedPath
-from hallsnap.search.result import SnapResult
+from hallsnap.pipeline import PathMatch
+from hallsnap.turnarounds import turnarounds, waypoints
 
 __all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_path_csv"]
 
 
-def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
-    """The ``summary.json`` document for a snap, with its coarse noise and doubtful snaps."""
+def summary_dict(match: PathMatch) -> dict[str, Any]:
+    """The ``summary.json`` document for a snap, with its coarse noise and doubtful snaps.
+
+    Ids are those of the map snapped onto (:attr:`PathMatch.hmap`).  ``intersections``
+    are the path's :func:`~hallsnap.turnarounds.waypoints`: turnaround points it only passed
+    are left out, so are they from each segment's ``via``; ``turnarounds`` lists where it
+    turned back between intersections.
+    """
+    hmap, result = match.hmap, match.result
     ids = hmap.ids
     noise = noise_of(result)
     doubts = {d.segment: d.reason for d in noise.doubtful}
+    route = waypoints(hmap, result.intersections)
+    turn = hmap.turnaround.tolist()  # per point, as plain bools: quick to look up
     return {
         "method": result.method,
         "metric": result.metric,
         "map": hmap.name,
         "start": {
-            "intersection": ids[result.start.node],
+            "intersection": ids[route[0]],
             "x": float(result.start.xy_m[0]),
             "y": float(result.start.xy_m[1]),
             "heading_deg": float(np.degrees(result.start.heading_rad)),
         },
-        "intersections": [ids[i] for i in result.intersections],
+        "intersections": [ids[i] for i in route],
+        "turnarounds": [
+            {
+                "t": u.t_s,
+                "hallway": [ids[u.hallway[0]], ids[u.hallway[1]]],
+                "offset_m": round(u.offset_m, 4),
+                "xy_m": [round(u.xy_m[0], 4), round(u.xy_m[1], 4)],
+            }
+            for u in turnarounds(match)
+        ],
         "score": result.score,
         "noise": noise.as_dict(),
         "segments": [
@@ -54,7 +74,7 @@ def summary_dict(hmap: HallwayMap, result: SnapResult) -> dict[str, Any]:
                 "t_end": s.segment.t_end,
                 "from": ids[s.nodes[0]],
                 "to": ids[s.nodes[-1]],
-                "via": [ids[i] for i in s.nodes[1:-1]],
+                "via": [ids[i] for i in s.nodes[1:-1] if not turn[i]],
                 "dM": s.segment.length_m,
                 "dR": s.segment.turn_rad,
                 "hM": s.hm_m,
@@ -141,8 +161,17 @@ def _vertices(geo: pathlib.Path) -> tuple[NDArray[np.float64], NDArray[np.float6
     return xy, vt
 
 
-def path_geojson(hmap: HallwayMap, result: SnapResult, poses: SnappedPath) -> dict[str, Any]:
-    """The path as a GeoJSON FeatureCollection (coordinates in metres, map frame)."""
+def path_geojson(match: PathMatch) -> dict[str, Any]:
+    """The path as a GeoJSON FeatureCollection (coordinates in metres, map frame).
+
+    The LineString leaves out the turnaround points passed straight through (each in the
+    middle of a straight piece).  Its Points are the path's
+    :func:`~hallsnap.turnarounds.waypoints` (``kind``
+    ``"intersection"``, or ``"turnaround"`` where it turned back between intersections),
+    each once, in the order first reached, with its places in the order (``order``).
+    """
+    hmap, result, poses = match.hmap, match.result, match.path
+    keep = _corners(hmap, result.intersections)  # a vertex per intersection reached
     line = {
         "type": "Feature",
         "properties": {
@@ -150,18 +179,21 @@ def path_geojson(hmap: HallwayMap, result: SnapResult, poses: SnappedPath) -> di
             "method": result.method,
             "metric": result.metric,
             "units": "m",
-            "times": poses.vertices_t.round(6).tolist(),
+            "times": poses.vertices_t[keep].round(6).tolist(),
         },
-        "geometry": {"type": "LineString", "coordinates": poses.vertices_xy_m.round(4).tolist()},
+        "geometry": {
+            "type": "LineString",
+            "coordinates": poses.vertices_xy_m[keep].round(4).tolist(),
+        },
     }
-    passed = np.asarray(result.intersections, dtype=np.int64)
+    passed = np.asarray(waypoints(hmap, result.intersections), dtype=np.int64)
     first = np.unique(passed, return_index=True)[1]
     seen = passed[np.sort(first)].tolist()  # in the order first reached
     points = [
         {
             "type": "Feature",
             "properties": {
-                "kind": "intersection",
+                "kind": "turnaround" if hmap.turnaround[i] else "intersection",
                 "id": hmap.ids[i],
                 "order": np.flatnonzero(passed == i).tolist(),
             },
@@ -170,3 +202,15 @@ def path_geojson(hmap: HallwayMap, result: SnapResult, poses: SnappedPath) -> di
         for i in seen
     ]
     return {"type": "FeatureCollection", "features": [line, *points]}
+
+
+def _corners(hmap: HallwayMap, nodes: tuple[int, ...]) -> NDArray[np.bool_]:
+    """Which vertices of a path to keep: not the turnaround points it went straight through.
+
+    The path's vertices are its start and ``nodes[1:]`` (see :class:`SnappedPath`).
+    """
+    at = np.asarray(nodes, dtype=np.int64)
+    keep: NDArray[np.bool_] = ~hmap.turnaround[at]
+    keep[1:-1] |= at[:-2] == at[2:]  # turned back there
+    keep[[0, -1]] = True
+    return keep

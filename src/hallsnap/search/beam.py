@@ -30,7 +30,7 @@ from hallsnap.map import HallwayMap, Moves
 from hallsnap.search.costs import step_costs, travel_updates
 from hallsnap.search.metrics import Metric
 from hallsnap.search.start import Start
-from hallsnap.search.states import StateSpace, _ranges, first_moves
+from hallsnap.search.states import StateSpace, _ranges, end_costs, first_moves
 from hallsnap.segment import Segment
 
 __all__ = ["beam"]
@@ -64,6 +64,8 @@ def beam(
         hr,
         open_end=open_end and len(segments) == 1,
     )
+    if len(segments) == 1:
+        cost = cost + end_costs(hmap, moves.end[first.move], open_end=open_end)
     keep = _cheapest_per_move(first.move, cost)
     keep = keep[_best(cost[keep], width)]
     score, state = cost[keep], space.arrive[first.move[keep]]
@@ -80,6 +82,8 @@ def beam(
             space.hr_rad[t],
             open_end=open_end and k == len(segments) - 1,
         )
+        if k == len(segments) - 1:
+            step = step + end_costs(hmap, moves.end[space.move[t]], open_end=open_end)
         total = score[parent] + step
         keep = _best(total, width)
         score, state = total[keep], space.dest[t[keep]]

@@ -18,6 +18,7 @@ from hallsnap.map import HallwayMap, Moves
 from hallsnap.search.metrics import Metric
 from hallsnap.search.result import SnappedSegment
 from hallsnap.search.start import Start
+from hallsnap.search.states import end_costs
 from hallsnap.segment import Segment
 
 __all__ = ["assemble", "step_costs", "travel_updates"]
@@ -72,6 +73,7 @@ def assemble(
     """The snapped segments of a path: ``chosen[k]`` is the run of segment ``k``.
 
     With ``free_first_turn`` (an unknown start heading) the first rotation costs nothing.
+    The last segment's cost includes where the path ends (:func:`~.states.end_costs`).
     """
     m = np.asarray(chosen, dtype=np.int64)
     lengths, turns = travel_updates(segments)
@@ -85,6 +87,7 @@ def assemble(
         cost[-1] = step_costs(
             metric, float(lengths[-1]), float(turns[-1]), hm[-1:], hr[-1:], open_end=True
         )[0]
+    cost[-1] += float(end_costs(hmap, moves.end[m[-1:]], open_end=open_end)[0])
     where = np.vstack([start.xy_m[None, :], hmap.xy_m[moves.end[m[:-1]]]])
     last = len(segments) - 1
     return tuple(

@@ -18,6 +18,7 @@ from hallsnap.search.costs import step_costs, travel_updates
 from hallsnap.search.metrics import Metric
 from hallsnap.search.result import SnappedSegment
 from hallsnap.search.start import Start
+from hallsnap.search.states import end_costs
 from hallsnap.segment import Segment
 
 __all__ = ["greedy_snap"]
@@ -55,6 +56,8 @@ def greedy_snap(
         last_open = open_end and k == len(segments) - 1
         dm, dr = float(lengths[k]), float(turns[k])
         cost = step_costs(metric, dm, dr, hm, hr, open_end=last_open)
+        if k == len(segments) - 1:
+            cost = cost + end_costs(hmap, moves.end[idx], open_end=open_end)
         j = int(np.argmin(cost))
         m = int(idx[j])
         out.append(

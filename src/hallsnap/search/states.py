@@ -25,7 +25,7 @@ from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap, Moves
 from hallsnap.search.start import Start
 
-__all__ = ["FirstMoves", "StateSpace", "first_moves"]
+__all__ = ["FirstMoves", "StateSpace", "end_costs", "final_costs", "first_moves"]
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -123,6 +123,33 @@ class StateSpace:
             hm[first_of_kind],
             hr[first_of_kind],
         )
+
+
+STOP_COST = 1.0  # -log of the prior odds of a log ending at a given turnaround point
+
+
+def end_costs(hmap: HallwayMap, nodes: IntArray, *, open_end: bool) -> FloatArray:
+    """The cost of a path ending at each of ``nodes``: a prior on where logs stop.
+
+    Nothing at an intersection, nor anywhere with ``open_end`` (the log is said to stop
+    in the middle of a hallway).  At a turnaround point (a place to turn back in the
+    middle of a hallway, :meth:`HallwayMap.with_turnaround_points`) otherwise
+    ``STOP_COST``: a log is more likely to end at an intersection than at any one such
+    point, so that noise in the last segment's length does not make the path stop short.
+    """
+    if open_end:
+        return np.zeros(np.shape(nodes))
+    return np.where(hmap.turnaround[nodes], STOP_COST, 0.0)
+
+
+def final_costs(hmap: HallwayMap, *, open_end: bool) -> FloatArray:
+    """:func:`end_costs` for every state.
+
+    State ``2 h`` heads along hallway ``h``, ``2 h + 1`` against it; its intersection is
+    the one it heads for.
+    """
+    head = np.column_stack([hmap.hallways[:, 1], hmap.hallways[:, 0]]).ravel()
+    return end_costs(hmap, head, open_end=open_end)
 
 
 def _arrival_states(hmap: HallwayMap, moves: Moves) -> IntArray:

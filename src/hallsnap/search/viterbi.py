@@ -56,7 +56,7 @@ from hallsnap.search.costs import step_costs, travel_updates
 from hallsnap.search.kernels import Graph, advance, compiled_available, trace
 from hallsnap.search.metrics import Metric
 from hallsnap.search.start import Start
-from hallsnap.search.states import FirstMoves, StateSpace, first_moves
+from hallsnap.search.states import FirstMoves, StateSpace, final_costs, first_moves
 from hallsnap.segment import Segment
 
 __all__ = ["viterbi"]
@@ -104,17 +104,18 @@ def viterbi(
     score, first_choice = _first_step(
         space, first, metric, lengths[0], turns[0], open_end=open_end and len(segments) == 1
     )
+    ends = final_costs(hmap, open_end=open_end)
     rows = (len(segments) - 1) * space.kind_hm_m.size
     if rows > KEEP_CELLS:  # too many costs to keep: one pass, unpruned but for ``bound``
         blocks = _cost_blocks(space, metric, lengths[1:], turns[1:], open_end=open_end)
-        one = _pass(space, score, blocks, np.zeros(len(segments)), bound, fast=fast)
+        one = _pass(space, score, blocks, np.zeros(len(segments)), bound, ends, fast=fast)
         found = one if isinstance(one, tuple) else None
     else:
         costs = np.concatenate(
             [c for _, c in _cost_blocks(space, metric, lengths[1:], turns[1:], open_end=open_end)]
             or [np.zeros((0, space.kind_hm_m.size))]
         )
-        found = _pruned(space, score, costs, bound, fast=fast)
+        found = _pruned(space, score, costs, bound, ends, fast=fast)
     if found is None:
         raise SnapError("no walk of the map fits these segments from the given start")
     path, total, first_state = found
@@ -130,6 +131,7 @@ def _pruned(
     score: NDArray[np.float64],
     costs: NDArray[np.float64],
     bound: float,
+    ends: NDArray[np.float64],
     *,
     fast: bool,
 ) -> Found | None:
@@ -146,11 +148,11 @@ def _pruned(
         limit = floor + slack
         if limit >= bound:
             break
-        found = _pass(space, score, [(0, costs)], rest, limit, fast=fast)
+        found = _pass(space, score, [(0, costs)], rest, limit, ends, fast=fast)
         if isinstance(found, tuple):
             return found
         slack *= min(MAX_GROWTH, max(GROWTH, 1.5 * rest.size / max(found, 1)))
-    found = _pass(space, score, [(0, costs)], rest, bound, fast=fast)
+    found = _pass(space, score, [(0, costs)], rest, bound, ends, fast=fast)
     return found if isinstance(found, tuple) else None
 
 
@@ -160,13 +162,14 @@ def _pass(
     blocks: Iterator[tuple[int, NDArray[np.float64]]] | list[tuple[int, NDArray[np.float64]]],
     rest: NDArray[np.float64],
     bound: float,
+    ends: NDArray[np.float64],
     *,
     fast: bool,
 ) -> Found | int:
     """One pass with bound ``bound``: the best path, or the step where every state died.
 
     ``rest[k]`` is a lower bound on the cost of the segments after step ``k`` (step 0 is
-    the first segment).
+    the first segment); ending in state ``s`` costs ``ends[s]`` more.
     """
     limit = bound + ROUNDING * (1.0 + abs(bound)) - rest
     graph = Graph(space.src_offsets, space.src_order, space.src, space.dest, space.kind)
@@ -181,6 +184,9 @@ def _pass(
         )
         backs.append(back)
         counts.append(count)
+    score = score + ends[live]
+    done = score <= limit[-1]  # so that no path pruned before could have been better
+    live, score = live[done], score[done]
     if live.size == 0:
         return 1 + int(sum(int(np.count_nonzero(c)) for c in counts))
     best = score.min()
