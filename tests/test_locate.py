@@ -5,8 +5,10 @@ import pytest
 
 from conftest import toy_map
 from hallsnap import (
+    HallwayMap,
     Odometry,
     OdometryError,
+    Segment,
     SnappedPath,
     place_samples,
     segment_turns,
@@ -90,3 +92,24 @@ def test_the_hallway_profile_averages_every_metre(l_path: SnappedPath) -> None:
     np.testing.assert_allclose(means, [2.0, 10.0])
     np.testing.assert_allclose(pieces[0], [[2.0, 0.0], [3.0, 0.0]])
     np.testing.assert_allclose(pieces[1], [[20.0, 9.0], [20.0, 10.0]])
+
+
+def test_readings_on_a_side_trip_are_on_the_side_hallway_like_the_path() -> None:
+    # 5 m along A-C, 3 m down the side hallway B-D and back, on to C, in one segment
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 5, 0), ("C", 10, 0), ("D", 5, -10)],
+        [("A", "B"), ("B", "C"), ("B", "D")],
+    )
+    q = np.pi / 2
+    dm = np.array([0, 5, 0, 3, 0, 3, 0, 5.0])
+    dr = np.array([0, 0, -q, 0, 2 * q, 0, -q, 0])
+    odo = Odometry(np.arange(8.0), dm, dr)
+    result = snap(hmap, [Segment(0, 16.0, 0.0, 0, 8, 0.0, 7.0)], start_at_node(hmap, "A", 0.0))
+    path = place_samples(hmap, odo, result)
+    at_samples = locate_readings(hmap, path, odo.t)
+    np.testing.assert_allclose(at_samples.x, path.x)
+    np.testing.assert_allclose(at_samples.y, path.y)
+    between = locate_readings(hmap, path, [2.5, 3.5])
+    assert between.y.tolist() == pytest.approx([-1.5, -3.0])
+    assert [hmap.ids[i] for i in hmap.hallways[between.hallway[1]]] == ["B", "D"]
+    assert between.offset_m[1] == pytest.approx(3.0)

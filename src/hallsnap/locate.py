@@ -42,6 +42,7 @@ __all__ = ["Located", "ReadingStatus", "hallway_profile", "locate_readings"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+OFF_POLYLINE_M = 1e-6  # a sample this far off its piece of the polyline left it (rounding)
 
 
 class ReadingStatus(str, Enum):
@@ -117,9 +118,52 @@ def locate_readings(hmap: HallwayMap, path: SnappedPath, t: ArrayLike) -> Locate
     x[ok], y[ok] = np.interp(at, v_arc, vx), np.interp(at, v_arc, vy)
     hallway = np.full(times.size, -1, dtype=np.int64)
     hallway[ok] = _piece_hallways(hmap, path)[piece]
+    _off_the_polyline(hmap, path, times, ok, (x, y, hallway))
     start = hmap.xy_m[hmap.hallways[np.maximum(hallway, 0), 0]]
     offset = np.where(ok, np.hypot(x - start[:, 0], y - start[:, 1]), np.nan)
     return Located(x, y, hallway, offset, status)
+
+
+def _off_the_polyline(
+    hmap: HallwayMap,
+    path: SnappedPath,
+    times: FloatArray,
+    ok: NDArray[np.bool_],
+    placed: tuple[FloatArray, FloatArray, IntArray],
+) -> None:
+    """Readings next to a sample off the path's polyline (a side trip): between the samples.
+
+    Such a sample lies on a hallway the polyline does not follow, so the reading is put
+    on the straight line between the samples around it, and on the hallway nearest to
+    that point; ``placed`` (x, y and hallway of every reading) is updated in place.
+    """
+    off = _off_polyline_samples(path)
+    if not off.any():
+        return
+    after = np.clip(np.searchsorted(path.t, times, side="left"), 0, path.t.size - 1)
+    before = np.clip(np.searchsorted(path.t, times, side="right") - 1, 0, path.t.size - 1)
+    near = np.flatnonzero(ok & (off[before] | off[after]))
+    if not near.size:
+        return
+    b, a = before[near], after[near]
+    span = path.t[a] - path.t[b]
+    w = np.where(span > 0, (times[near] - path.t[b]) / np.where(span > 0, span, 1.0), 0.0)
+    x, y, hallway = placed
+    x[near] = path.x[b] + w * (path.x[a] - path.x[b])
+    y[near] = path.y[b] + w * (path.y[a] - path.y[b])
+    ends = hmap.xy_m[hmap.hallways]
+    gap, _ = nearest_on_segments(np.c_[x[near], y[near]][:, None, :], ends[:, 0], ends[:, 1])
+    hallway[near] = np.argmin(gap, axis=1)
+
+
+def _off_polyline_samples(path: SnappedPath) -> NDArray[np.bool_]:
+    """Which samples lie off the piece of the path's polyline they are timed on."""
+    v = path.vertices_xy_m
+    if v.shape[0] < 2:
+        return np.zeros(path.t.size, dtype=np.bool_)
+    piece = np.clip(np.searchsorted(path.vertices_t, path.t, side="right") - 1, 0, v.shape[0] - 2)
+    gap, _ = nearest_on_segments(np.c_[path.x, path.y], v[piece], v[piece + 1])
+    return np.asarray(gap > OFF_POLYLINE_M, dtype=np.bool_)
 
 
 def _status(path: SnappedPath, times: FloatArray) -> NDArray[np.str_]:
