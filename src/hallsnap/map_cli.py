@@ -91,7 +91,7 @@ def _add_tuning(
     parser: argparse.ArgumentParser, func: Callable[..., object], options: dict[str, _Option]
 ) -> None:
     """One ``--kebab-name`` option per keyword of ``func``, defaulting as ``func`` does."""
-    from hallsnap.cli.common import _fraction, _positive  # hallsnap.cli imports this module
+    from hallsnap.cli.common import _non_negative, _positive  # hallsnap.cli imports this module
 
     group = parser.add_argument_group(f"tuning (keywords of {func.__name__})")
     params = inspect.signature(func).parameters
@@ -99,7 +99,7 @@ def _add_tuning(
         group.add_argument(
             f"--{keyword.replace('_', '-')}",
             dest=keyword,
-            type=_fraction if zero_allowed else _positive,
+            type=_non_negative if zero_allowed else _positive,
             default=params[keyword].default,
             metavar=metavar,
             help=f"{text}; default %(default)s",

@@ -84,7 +84,7 @@ def _at_least_one(text: str) -> int:
     return value
 
 
-def _fraction(text: str) -> float:
+def _non_negative(text: str) -> float:
     value = _number(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")

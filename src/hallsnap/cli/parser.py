@@ -13,7 +13,7 @@ from hallsnap.cli.common import (
     _at_least_one,
     _count,
     _degrees,
-    _fraction,
+    _non_negative,
     _number,
     _pose,
     _positive,
@@ -165,21 +165,21 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     sim.add_argument("--rate", type=_positive, default=20.0, metavar="HZ")
     sim.add_argument(
         "--alpha",
-        type=_fraction,
+        type=_non_negative,
         default=0.0,
         metavar="A",
         help="the paper's motion noise: each hallway's length x (1 +- A)",
     )
     sim.add_argument(
         "--beta",
-        type=_fraction,
+        type=_non_negative,
         default=0.0,
         metavar="B",
         help="the paper's rotation noise: each turn +- B rad",
     )
     for name, default, text in NOISE_OPTIONS:
         # scales > 0; a bias either way; spreads and probabilities >= 0
-        kind = _positive if "scale" in name else _number if "bias" in name else _fraction
+        kind = _positive if "scale" in name else _number if "bias" in name else _non_negative
         sim.add_argument(f"--{name}", type=kind, default=default, metavar="X", help=text)
     _add_out(sim, "hallsnap-sim")
     study = sub.add_parser(
@@ -313,7 +313,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--turnarounds",
-        type=_fraction,
+        type=_non_negative,
         default=2.0,
         metavar="M",
         help="let the device turn back in the middle of a hallway, at points this far "
