@@ -53,9 +53,7 @@ from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import place_samples
 from hallsnap.pipeline import (
-    TURNAROUND_SPACING_M,
     PathMatch,
-    anchor_starts,
     merge_length_m,
     turn_threshold_rad,
 )
@@ -74,8 +72,9 @@ DRIVE = {"rate_hz": 20.0, "speed_mps": 1.1, "speed_variation": 0.2, "stop_probab
 START = "R0C0"
 GEN_VERSION = 1  # bump when the generation below changes
 
-# The CLI's defaults, for the stage breakdown (the segmentation ones come from the map:
-# hallsnap.pipeline.turn_threshold_rad and merge_length_m).
+# The snap of the stage breakdown: the paper's greedy search (the timed CLI runs use the
+# CLI's defaults, the global search); the segmentation options come from the map
+# (hallsnap.corridors.turn_threshold_rad and merge_length_m).
 CLI_SNAP = {
     "method": "greedy",
     "metric": "relative",
@@ -230,7 +229,6 @@ STAGES = [
     "read_map + start_at_node",
     "read_odometry_csv",
     "segment_turns",
-    "with_turnaround_points",
     "snap",
     "place_samples",
     "write_path_csv",
@@ -260,17 +258,10 @@ def breakdown_once(
     odo = stage("read_odometry_csv", lambda: read_odometry_csv(csv_path))
     knobs = {"min_turn_rad": turn_threshold_rad(hmap), "min_length_m": merge_length_m(hmap)}
     segments = stage("segment_turns", lambda: segment_turns(odo, **knobs))
-    fine, starts = stage(
-        "with_turnaround_points",
-        lambda: (
-            (f := hmap.with_turnaround_points(spacing_m=TURNAROUND_SPACING_M)),
-            anchor_starts(f, starts),
-        ),
-    )
-    result = stage("snap", lambda: snap(fine, segments, starts, **CLI_SNAP))
-    path = stage("place_samples", lambda: place_samples(fine, odo, result, open_end=False))
+    result = stage("snap", lambda: snap(hmap, segments, starts, **CLI_SNAP))
+    path = stage("place_samples", lambda: place_samples(hmap, odo, result, open_end=False))
     stage("write_path_csv", lambda: write_path_csv(out / "path.csv", path))
-    match = PathMatch(odo, tuple(segments), result, path, fine)
+    match = PathMatch(odo, tuple(segments), result, path, hmap)
 
     def small_files() -> None:
         summary = summary_dict(match)

@@ -45,6 +45,7 @@ import numpy as np
 
 import hallsnap
 from hallsnap.evaluate import evaluate
+from hallsnap.pipeline import TURNAROUND_SPACING_M
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peers.particle_filter import (  # the peers live next to this script
@@ -70,7 +71,9 @@ def score(log: Log, t: FloatArray, x: FloatArray, y: FloatArray, time_s: float) 
     return Score(ev.median_m, ev.p90_m, ev.within_2m, corridor, time_s)
 
 
-def run_hallsnap(log: Log, repeat: int) -> tuple[Score, float]:
+def run_hallsnap(
+    log: Log, repeat: int, turnaround_spacing_m: float | None = None
+) -> tuple[Score, float]:
     """Score of the snapped path; time: median of ``repeat`` calls after a warm-up call.
 
     Also returns the warm-up call's time (it includes loading the compiled search loops
@@ -81,7 +84,13 @@ def run_hallsnap(log: Log, repeat: int) -> tuple[Score, float]:
     times = []
     for _ in range(repeat + 1):
         tic = time.perf_counter()
-        match = hallsnap.snap_odometry(log.hmap, log.odometry, starts, open_end=True)
+        match = hallsnap.snap_odometry(
+            log.hmap,
+            log.odometry,
+            starts,
+            open_end=True,
+            turnaround_spacing_m=turnaround_spacing_m,
+        )
         times.append(time.perf_counter() - tic)
     p = match.path
     return score(log, p.t, p.x, p.y, float(np.median(times[1:]))), times[0]
@@ -152,10 +161,12 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         snap, first_s = run_hallsnap(log, args.repeat)
+        turning, _ = run_hallsnap(log, args.repeat, TURNAROUND_SPACING_M)
         pf_runs = [run_filter(log, config, seed) for seed in args.seeds]
         pf = mean_score(pf_runs)
         rows = [
             ("hallsnap (defaults, open_end)", snap),
+            (f"hallsnap, turnaround points every {TURNAROUND_SPACING_M:g} m", turning),
             (f"particle filter ({args.particles} particles, {seeds_label})", pf),
             ("dead reckoning", run_dead_reckoning(log)),
         ]

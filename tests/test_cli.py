@@ -515,8 +515,6 @@ def test_alternatives_come_with_confidences(grid_files: tuple[Path, Path], tmp_p
     assert found[0]["intersections"] == ["00", "01", "02", "12", "11"]
     assert [a["score"] for a in found] == sorted(a["score"] for a in found)
     assert sum(a["confidence"] for a in found) == pytest.approx(1.0)
-    # without --open-end, stopping at a turnaround point (short of 11, after 12) costs a
-    # prior (STOP_COST), so the walk that ends at 11 keeps most of the confidence
     assert found[0]["confidence"] > 0.9
     assert len({tuple(a["intersections"]) for a in found}) == 4
 

@@ -42,14 +42,8 @@ def test_noise_free_odometry_recovers_the_walk(
     hmap = toy_map(name)
     walk, heading = TOY_WALKS[name]
     odo = walk_odometry(hmap, walk, rng=rng, start_heading_rad=np.radians(heading))
-    # ... and with the distance metric a run ties with its prefix ending at a turnaround
-    # point too, so that metric snaps onto the map alone
     run = snap_odometry(
-        hmap,
-        odo,
-        start_at_node(hmap, walk[0], np.radians(heading)),
-        metric=metric,
-        turnaround_spacing_m=None if metric == "distance" else 2.0,
+        hmap, odo, start_at_node(hmap, walk[0], np.radians(heading)), metric=metric
     )
     assert route_ids(run) == walk
     assert run.result.score == pytest.approx(0.0, abs=1e-6)
@@ -230,9 +224,7 @@ def test_reversing_samples_are_placed_backwards() -> None:
     run = snap_odometry(
         hmap, Odometry(t, dm, np.zeros(t.size)), start_at_node(hmap, "A", 0.0), open_end=True
     )
-    # it stops at a turnaround point, after the last intersection it reached
-    assert route_ids(run) == ["A", "B"]
-    assert run.hmap.ids[run.result.intersections[-1]] == "A~B@10"
+    assert route_ids(run) == ["A", "B", "A"]
     x = run.path.x
     assert x[int(np.argmin(np.abs(t - 20)))] == pytest.approx(20.0, abs=0.2)
     assert x[int(np.argmin(np.abs(t - 25)))] == pytest.approx(15.0, abs=0.6)

@@ -137,15 +137,6 @@ def test_a_spacing_must_be_positive_and_finite(spacing_m: float) -> None:
         CORNER.with_turnaround_points(spacing_m=spacing_m)
 
 
-def test_a_new_id_already_taken_is_refused() -> None:
-    hmap = HallwayMap.from_records(
-        [("A", 0, 0), ("B", 10, 0), ("A~B@5", 50, 50), ("Z", 60, 50)],
-        [("A", "B"), ("A~B@5", "Z")],
-    )
-    with pytest.raises(MapError, match="duplicate id 'A~B@5'"):
-        hmap.with_turnaround_points(spacing_m=5.0)
-
-
 def test_turnaround_flags_default_to_none_and_are_read_only() -> None:
     assert CORNER.turnaround.tolist() == [False, False, False]
     fine = CORNER.with_turnaround_points(spacing_m=2.0)
@@ -184,7 +175,7 @@ def test_a_turnaround_point_joins_two_hallways_in_a_straight_line() -> None:
 
 def test_a_reversal_in_the_middle_of_a_hallway_is_snapped_there() -> None:
     odo, truth = reversal_log()
-    run = snap_odometry(CORNER, odo, start_at_node(CORNER, "S", 0.0))
+    run = snap_odometry(CORNER, odo, start_at_node(CORNER, "S", 0.0), turnaround_spacing_m=2.0)
     assert route_ids(run) == ["S", "S~E@12", "S", "N"]
     error = np.hypot(run.path.x - truth[:, 0], run.path.y - truth[:, 1])
     assert error.max() < 1.0
@@ -216,7 +207,7 @@ def test_passing_through_turnaround_points_is_not_reported() -> None:
     hmap = toy_map("grid")
     walk = ["00", "01", "02", "12", "11"]
     odo = walk_odometry(hmap, walk, rng=np.random.default_rng(1))
-    run = snap_odometry(hmap, odo, start_at_node(hmap, "00", 0.0))
+    run = snap_odometry(hmap, odo, start_at_node(hmap, "00", 0.0), turnaround_spacing_m=2.0)
     assert route_ids(run) == walk
     assert len(run.result.intersections) > len(walk)  # the points it passed
     assert turnarounds(run) == ()
@@ -310,7 +301,16 @@ def test_the_summary_lists_the_turnaround_and_no_points_passed(
 ) -> None:
     out = tmp_path / "out"
     readings = reversal_files[0].parent / "readings.csv"
-    summary = _snap(reversal_files, out, "--readings", str(readings), "--alternatives", "2")
+    summary = _snap(
+        reversal_files,
+        out,
+        "--turnarounds",
+        "2",
+        "--readings",
+        str(readings),
+        "--alternatives",
+        "2",
+    )
     assert summary["intersections"] == ["S", "S~E@12", "S", "N"]
     assert summary["start"]["intersection"] == "S"  # type: ignore[index]
     (back,) = summary["turnarounds"]  # type: ignore[misc]
@@ -387,15 +387,29 @@ def test_a_log_that_does_not_stop_mid_hallway_ends_at_an_intersection() -> None:
     # turnaround point costs a prior, and the path ends at E, not 4 m short of it
     dm, dr = _leg(26.0)
     odo = Odometry(np.arange(dm.size + 1) / RATE_HZ, np.r_[0.0, dm], np.r_[0.0, dr])
-    closed = snap_odometry(CORNER, odo, start_at_node(CORNER, "S", 0.0))
+    closed = snap_odometry(CORNER, odo, start_at_node(CORNER, "S", 0.0), turnaround_spacing_m=2.0)
     assert route_ids(closed) == ["S", "E"]
     assert closed.path.x[-1] == pytest.approx(30.0)
-    opened = snap_odometry(CORNER, odo, start_at_node(CORNER, "S", 0.0), open_end=True)
+    opened = snap_odometry(
+        CORNER, odo, start_at_node(CORNER, "S", 0.0), open_end=True, turnaround_spacing_m=2.0
+    )
     assert opened.path.x[-1] == pytest.approx(26.0, abs=1.0)
 
 
 def test_greedy_search_snaps_onto_the_map_as_given() -> None:
     odo, _ = reversal_log()
-    run = snap_odometry(CORNER, odo, start_at_node(CORNER, "S", 0.0), method="greedy")
+    run = snap_odometry(
+        CORNER, odo, start_at_node(CORNER, "S", 0.0), method="greedy", turnaround_spacing_m=2.0
+    )
     assert run.hmap is CORNER
     assert not run.hmap.turnaround.any()
+
+
+def test_ids_that_look_like_turnaround_ids_do_not_clash() -> None:
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 10, 0), ("A~B@4", 4, 5), ("Z", 4, 9)], [("A", "B"), ("A~B@4", "Z")]
+    )
+    fine = hmap.with_turnaround_points(spacing_m=2.0)
+    assert len(set(fine.ids)) == len(fine.ids)
+    assert "A~B@4'" in fine.ids
+    assert fine.ids[2] == "A~B@4"

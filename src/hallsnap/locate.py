@@ -42,7 +42,8 @@ __all__ = ["Located", "ReadingStatus", "hallway_profile", "locate_readings"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-OFF_POLYLINE_M = 1e-6  # a sample this far off its piece of the polyline left it (rounding)
+OFF_POLYLINE_M = 1e-3  # a sample this far off its piece of the polyline left it (path.csv
+# is written to 0.1 mm, so a path read back is off by that much on a rotated map)
 
 
 class ReadingStatus(str, Enum):
@@ -152,8 +153,11 @@ def _off_the_polyline(
     x[near] = path.x[b] + w * (path.x[a] - path.x[b])
     y[near] = path.y[b] + w * (path.y[a] - path.y[b])
     ends = hmap.xy_m[hmap.hallways]
-    gap, _ = nearest_on_segments(np.c_[x[near], y[near]][:, None, :], ends[:, 0], ends[:, 1])
-    hallway[near] = np.argmin(gap, axis=1)
+    points = np.c_[x[near], y[near]]
+    for lo in range(0, near.size, 4096):  # bounded memory on large maps
+        chunk = points[lo : lo + 4096, None, :]
+        gap, _ = nearest_on_segments(chunk, ends[:, 0], ends[:, 1])
+        hallway[near[lo : lo + 4096]] = np.argmin(gap, axis=1)
 
 
 def _off_polyline_samples(path: SnappedPath) -> NDArray[np.bool_]:

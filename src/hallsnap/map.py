@@ -306,7 +306,8 @@ class HallwayMap:
         Raises
         ------
         MapError
-            If ``spacing_m`` is not a positive finite number, or a new id is already used.
+            If ``spacing_m`` is not a positive finite number.  (A new id that the map
+            already has, e.g. from ids with ``~`` and ``@``, gets a ``'`` added.)
 
         Examples
         --------
@@ -445,7 +446,18 @@ def _turnaround_ids(
     text = np.char.mod(f"%.{digits}f", offset_m)
     text = np.char.rstrip(np.char.rstrip(text, "0"), ".")  # 7.50 -> 7.5, 8.0 -> 8
     names = ends[:, 0] + "~" + ends[:, 1] + "@" + text.astype(object)
-    return [str(n) for n in names]
+    return _unique([str(n) for n in names], set(hmap.ids))
+
+
+def _unique(names: list[str], taken: set[str]) -> list[str]:
+    """``names`` with a ``'`` added to any already ``taken`` (or repeated), until unique."""
+    out = []
+    for name in names:
+        while name in taken:
+            name += "'"
+        taken.add(name)
+        out.append(name)
+    return out
 
 
 def _hallway_chains(hallways: IntArray, pieces: IntArray, n: int) -> IntArray:

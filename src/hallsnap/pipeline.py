@@ -1,9 +1,9 @@
 """The whole job in one call: segment an odometry log, snap it, place every sample.
 
-A device may turn back in the middle of a hallway.  :func:`snap_odometry` therefore
-snaps, by default, onto a copy of the map with a turnaround point every 2 m along every
-hallway (:meth:`HallwayMap.with_turnaround_points`); the match keeps that map
-(:attr:`PathMatch.hmap`), since its result's indices refer to it.
+A device may turn back in the middle of a hallway.  With ``turnaround_spacing_m``,
+:func:`snap_odometry` snaps onto a copy of the map with a turnaround point every few
+metres along every hallway (:meth:`HallwayMap.with_turnaround_points`); the match keeps
+the map it snapped onto (:attr:`PathMatch.hmap`), since its result's indices refer to it.
 :mod:`hallsnap.turnarounds` reads a match back in terms of the building: its
 intersections, and where it turned back between them.
 
@@ -48,7 +48,7 @@ __all__ = [
     "turn_threshold_rad",
 ]
 
-TURNAROUND_SPACING_M = 2.0
+TURNAROUND_SPACING_M = 2.0  # the spacing suggested for turnaround points (off by default)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -91,7 +91,7 @@ def snap_odometry(
     settle_m: float = 3.0,
     open_end: bool = False,
     beam_width: int = 5,
-    turnaround_spacing_m: float | None = TURNAROUND_SPACING_M,
+    turnaround_spacing_m: float | None = None,
 ) -> PathMatch:
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
@@ -102,13 +102,21 @@ def snap_odometry(
     turn done in several goes.  Both ignore door stubs, rooms and small bends, so a map
     built from an occupancy grid gets the defaults of the same map drawn by hand.
 
-    With ``turnaround_spacing_m`` (metres, default 2; ``None``: off), the log is snapped
-    onto ``hmap.with_turnaround_points(spacing_m=turnaround_spacing_m)``, so that the
-    device may turn back in the middle of a hallway; the defaults above still come from
+    With ``turnaround_spacing_m`` (metres, e.g. ``TURNAROUND_SPACING_M``, 2; default
+    ``None``: off), the log is snapped onto
+    ``hmap.with_turnaround_points(spacing_m=turnaround_spacing_m)``, so that the device may
+    turn back in the middle of a hallway; the defaults above still come from
     ``hmap``, and ``starts`` (made on ``hmap``) are moved onto that map by
     :func:`~hallsnap.turnarounds.anchor_starts`.  The match's :attr:`~PathMatch.hmap` is
     the map snapped onto.  Greedy search (the paper's) does without: it would stop at the
     first turnaround point whose distance fits, and cannot recover from stopping short.
+    It is off by default because it costs: the runs a search weighs grow with the square
+    of the points per hallway (a 30 x 30 grid of 10 m hallways: 25 times as many, 0.1 s
+    -> 8 s for a 200-hallway walk; a 100 x 100 grid runs out of memory), turning back at
+    an intersection competes with turning back a few metres before it (grid walks with
+    U-turns: 150 of 150 right without, 135 with), and a reversal wherever the distance
+    fits hides motion-scale error from ``--calibrate``.  On the real intel and fr079 logs,
+    which turn back in corridors, it helps (within 2 m: 31 -> 36 %, 13 -> 15 %).
 
     The other keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
     ``min_length_m``, ``settle_m``), :func:`hallsnap.snap` (``starts``, which may be
@@ -131,7 +139,8 @@ def snap_odometry(
     >>> dm = np.r_[0, np.full(24, 0.5), np.full(24, 0.5)]
     >>> dr = np.zeros(49)
     >>> dr[25] = np.pi
-    >>> run = snap_odometry(hmap, Odometry(t, dm, dr), start_at_node(hmap, "A", 0.0))
+    >>> run = snap_odometry(hmap, Odometry(t, dm, dr), start_at_node(hmap, "A", 0.0),
+    ...                     turnaround_spacing_m=2.0)
     >>> [run.hmap.ids[i] for i in waypoints(run.hmap, run.result.intersections)]
     ['A', 'A~B@12', 'A']
     >>> float(run.path.x.max())
@@ -213,7 +222,7 @@ def route_alternatives(
     ...                                 ("D", 20, -10)], [("A", "B"), ("B", "C"), ("B", "D")])
     >>> odo = walk_odometry(hmap, ["A", "B", "C"], rng=np.random.default_rng(0))
     >>> starts = start_at_node(hmap, "A", 0.0)
-    >>> run = snap_odometry(hmap, odo, starts)
+    >>> run = snap_odometry(hmap, odo, starts, turnaround_spacing_m=2.0)
     >>> found = route_alternatives(run, starts, 2)
     >>> [([run.hmap.ids[s.nodes[-1]] for s in r.segments], round(r.confidence, 2))
     ...  for r in found]

@@ -139,7 +139,7 @@ def turnarounds(match: PathMatch) -> tuple[Turnaround, ...]:
     >>> dm, dr = np.r_[0, np.full(48, 0.5)], np.zeros(49)
     >>> dr[25] = np.pi
     >>> run = snap_odometry(hmap, Odometry(np.arange(49.0), dm, dr),
-    ...                     start_at_node(hmap, "A", 0.0))
+    ...                     start_at_node(hmap, "A", 0.0), turnaround_spacing_m=2.0)
     >>> [(run.hmap.ids[a], run.hmap.ids[b], u.offset_m, u.t_s) for u in turnarounds(run)
     ...  for a, b in [u.hallway]]
     [('A', 'B', 12.0, 24.0)]

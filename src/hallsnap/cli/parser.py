@@ -314,10 +314,10 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--turnarounds",
         type=_non_negative,
-        default=2.0,
+        default=0.0,
         metavar="M",
         help="let the device turn back in the middle of a hallway, at points this far "
-        "apart (default 2 m; 0: only at intersections; not with --method greedy)",
+        "apart, e.g. 2 (default 0: only at intersections; not with --method greedy)",
     )
     p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
