@@ -6,6 +6,7 @@ import pytest
 from conftest import toy_map
 from hallsnap import HallwayMap, MapError
 from hallsnap.geometry import wrap_angle
+from hallsnap.map import RunNodes
 
 
 def names(hmap: HallwayMap, idx: np.ndarray) -> list[str]:
@@ -291,9 +292,10 @@ def test_moves_equal_the_reference_enumeration(seed: int) -> None:
     for name, want in expected.items():
         got = getattr(moves, name)
         if name == "nodes":
-            assert type(got) is tuple
+            assert isinstance(got, RunNodes)
             assert all(type(c) is tuple and all(type(i) is int for i in c) for c in got)
-            assert got == want
+            assert tuple(got) == want
+            assert moves.before_end.tolist() == [c[-2] for c in want]
         else:
             assert got.dtype == want.dtype, name
             assert np.array_equal(got, want), name
@@ -316,5 +318,5 @@ def test_moves_of_the_toy_maps_equal_the_reference() -> None:
         hmap = toy_map(name)
         moves = hmap.moves(max_length_m=25.0)
         expected = reference_moves(hmap, float(np.radians(10.0)), 25.0)
-        assert moves.nodes == expected["nodes"], name
+        assert tuple(moves.nodes) == expected["nodes"], name
         assert np.array_equal(moves.length_m, expected["length_m"]), name

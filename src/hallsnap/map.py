@@ -21,9 +21,10 @@ Examples
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple, TypeVar
+from typing import Any, NamedTuple, TypeVar, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +32,7 @@ from numpy.typing import NDArray
 from hallsnap.errors import MapError
 from hallsnap.geometry import wrap_angle
 
-__all__ = ["HallwayMap", "Moves", "PoseOnHallway"]
+__all__ = ["HallwayMap", "Moves", "PoseOnHallway", "RunNodes"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -47,6 +48,41 @@ A = TypeVar("A", bound=NDArray[Any])
 def _readonly(a: A) -> A:
     a.setflags(write=False)
     return a
+
+
+class RunNodes(Sequence[tuple[int, ...]]):
+    """The intersections of every run, stored flat: ``nodes[k]`` is run ``k``'s, a tuple.
+
+    Examples
+    --------
+    >>> nodes = RunNodes(np.array([0, 1, 1, 2, 3]), np.array([0, 2, 5]))
+    >>> len(nodes), nodes[1], list(nodes)
+    (2, (1, 2, 3), [(0, 1), (1, 2, 3)])
+    """
+
+    __slots__ = ("_at", "_flat")
+
+    def __init__(self, flat: IntArray, at: IntArray) -> None:
+        self._flat, self._at = flat, at
+
+    def __len__(self) -> int:
+        return int(self._at.size - 1)
+
+    @overload
+    def __getitem__(self, k: int) -> tuple[int, ...]: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> list[tuple[int, ...]]: ...
+
+    def __getitem__(self, k: int | slice) -> tuple[int, ...] | list[tuple[int, ...]]:
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        i = operator.index(k)
+        if i < 0:
+            i += len(self)
+        if not 0 <= i < len(self):
+            raise IndexError(f"run {k} of {len(self)}")
+        return tuple(self._flat[self._at[i] : self._at[i + 1]].tolist())
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -70,10 +106,13 @@ class Moves:
         Direction of the last hallway (the device's heading on arrival).
     length_m : ndarray, shape (k,)
         Length along the hallways.
-    nodes : tuple of tuple of int
-        The intersections of each move in order, ``start`` and ``end`` included.
+    nodes : RunNodes
+        The intersections of each move in order, ``start`` and ``end`` included:
+        ``nodes[k]`` is a tuple of int.
     offsets : ndarray of int, shape (n + 1,)
         ``offsets[i]:offsets[i + 1]`` are the moves leaving intersection ``i``.
+    before_end : ndarray of int, shape (k,)
+        The intersection before ``end`` (the far end of the move's last hallway).
     """
 
     start: IntArray
@@ -82,8 +121,9 @@ class Moves:
     heading_out_rad: FloatArray
     heading_in_rad: FloatArray
     length_m: FloatArray
-    nodes: tuple[tuple[int, ...], ...]
+    nodes: RunNodes
     offsets: IntArray
+    before_end: IntArray
 
     def starting_at(self, node: int) -> IntArray:
         """Indices of the moves that leave intersection ``node``."""
@@ -666,7 +706,11 @@ def _moves_from_levels(
 
     start, second, end, before_end = gather(0), gather(1), gather(-1), gather(-2)
     length = np.concatenate([lv.length_m for lv in levels])[order]
-    chains = [c for lv in levels for c in zip(*lv.chain.T.tolist(), strict=True)]
+    width = np.concatenate([np.full(lv.edge.size, lv.chain.shape[1]) for lv in levels])
+    at = np.r_[0, np.cumsum(width[order])].astype(np.int64)
+    flat = np.empty(int(at[-1]), dtype=np.int64)
+    for lv, place in zip(levels, places, strict=True):
+        flat[at[place][:, None] + np.arange(lv.chain.shape[1])] = lv.chain
     d_out = xy[second] - xy[start]
     d_in = xy[end] - xy[before_end]
     offsets = np.searchsorted(start, np.arange(n + 1)).astype(np.int64)
@@ -677,6 +721,7 @@ def _moves_from_levels(
         heading_out_rad=_readonly(np.arctan2(d_out[:, 1], d_out[:, 0])),
         heading_in_rad=_readonly(np.arctan2(d_in[:, 1], d_in[:, 0])),
         length_m=_readonly(length),
-        nodes=tuple(map(chains.__getitem__, order.tolist())),
+        nodes=RunNodes(_readonly(flat), _readonly(at)),
         offsets=_readonly(offsets),
+        before_end=_readonly(before_end),
     )

@@ -158,8 +158,7 @@ def _arrival_states(hmap: HallwayMap, moves: Moves) -> IntArray:
     key = np.r_[edges[:, 0] * n + edges[:, 1], edges[:, 1] * n + edges[:, 0]]
     state = np.r_[2 * np.arange(edges.shape[0]), 2 * np.arange(edges.shape[0]) + 1]
     order = np.argsort(key)
-    before = np.fromiter((c[-2] for c in moves.nodes), dtype=np.int64, count=len(moves))
-    at = np.searchsorted(key[order], before * n + moves.end)
+    at = np.searchsorted(key[order], moves.before_end * n + moves.end)
     return np.asarray(state[order][at], dtype=np.int64)
 
 
