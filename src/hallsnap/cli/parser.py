@@ -302,14 +302,16 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         type=_positive,
         default=None,
         metavar="DEG",
-        help="rotation that counts as a turn (default: half the map's smallest turn, 23-46)",
+        help="rotation that counts as a turn (default: half the smallest turn between "
+        "corridors, 23-46)",
     )
     p.add_argument(
         "--min-length",
         type=_positive,
         default=None,
         metavar="M",
-        help="turns closer than this merge into one (default: 30%% of the shortest hallway)",
+        help="turns closer than this merge into one (default: 30%% of the shortest stretch "
+        "of corridor between two corridor meetings, 1-6)",
     )
     p.add_argument(
         "--turnarounds",
