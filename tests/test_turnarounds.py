@@ -413,3 +413,11 @@ def test_ids_that_look_like_turnaround_ids_do_not_clash() -> None:
     assert len(set(fine.ids)) == len(fine.ids)
     assert "A~B@4'" in fine.ids
     assert fine.ids[2] == "A~B@4"
+
+
+def test_calibrate_with_turnaround_points_estimates_on_the_map_as_given(
+    reversal_files: tuple[Path, Path], tmp_path: Path
+) -> None:
+    summary = _snap(reversal_files, tmp_path / "out", "--turnarounds", "2", "--calibrate")
+    assert summary["intersections"] == ["S", "S~E@12", "S", "N"]
+    assert "calibration" in summary

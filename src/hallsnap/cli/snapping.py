@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import json
 import sys
@@ -96,7 +97,11 @@ def _run(
     )
     if not getattr(args, "calibrate", False):
         return snapper(odometry), None
-    calibrated = calibrate(odometry, snapper)
+    # estimated on the map as given: with turnaround points a reversal lands wherever the
+    # distance fits, which hides motion-scale error from the estimate
+    calibrated = calibrate(odometry, functools.partial(snapper, turnaround_spacing_m=None))
+    if args.turnarounds:
+        calibrated = dataclasses.replace(calibrated, match=snapper(calibrated.match.odometry))
     return calibrated.match, calibrated
 
 
