@@ -39,3 +39,12 @@ def test_segments_that_do_not_cover_the_log_are_refused() -> None:
     result = snap(L_MAP, gap, start_at_node(L_MAP, "A", 0.0), open_end=True)
     with pytest.raises(SnapError, match="covering all 5 samples"):
         segment_frame(L_MAP, odo, result)
+
+
+def test_a_single_open_ended_segment_is_placed_as_logged() -> None:
+    # 10 m logged along the 20 m hallway, open ended: no other segment gives a scale
+    odo = Odometry(np.arange(3.0), np.array([0, 5, 5.0]), np.zeros(3))
+    segs = [Segment(0, 10.0, 0.0, 0, 3, 0.0, 2.0)]
+    result = snap(L_MAP, segs, start_at_node(L_MAP, "A", 0.0), open_end=True)
+    frame = segment_frame(L_MAP, odo, result, open_end=True)
+    assert frame.along_m.tolist() == pytest.approx([0, 5, 10])

@@ -82,7 +82,7 @@ def place_samples(
     open_end : bool, keyword-only
         The last segment may stop short of its run: its samples are placed by their
         progress, scaled by the median ratio of run length to chord of the other
-        segments, instead of being stretched over the whole run.
+        segments (1 if there is no other), instead of being stretched over the whole run.
     side_trip_m : float, keyword-only
         A sample whose segment-aligned dead-reckoned position is at least this far (m)
         from its run, and nearer another hallway at one of the run's intersections, is

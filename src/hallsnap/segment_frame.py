@@ -61,8 +61,9 @@ def segment_frame(
     """Turn and scale each segment's dead reckoning onto its run.
 
     With ``open_end`` the last segment, which may stop short of its run, is scaled by the
-    median scale of the others instead of its own.  A segment that ends where it began
-    (no chord) is scaled by 0: all its samples sit at the start of its run.
+    median scale of the others instead of its own (by 1, as logged, if it is the only
+    one).  A segment that ends where it began (no chord) is scaled by 0: all its samples
+    sit at the start of its run.
 
     Examples
     --------
@@ -115,7 +116,7 @@ def _check_cover(first: NDArray[np.int64], ends: list[int], n: int) -> None:
 def _scales(run_m: FloatArray, chord_m: FloatArray, *, open_end: bool) -> FloatArray:
     """Metres of run per metre of chord, for each segment."""
     scale = np.where(chord_m > 1e-9, run_m / np.maximum(chord_m, 1e-9), 0.0)
-    if open_end and scale.size > 1:
+    if open_end:  # the last segment's own scale is unknown; with no other, 1
         usable = chord_m[:-1] > 1e-9
         scale[-1] = float(np.median(scale[:-1][usable])) if usable.any() else 1.0
     return np.asarray(scale, dtype=np.float64)
