@@ -78,6 +78,37 @@ def test_scores_are_ordered_global_beam_greedy(
         assert r.score == pytest.approx(sum(s.cost for s in r.segments))
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(0, 10_000),
+    st.floats(0.0, 0.3),
+    st.floats(0.0, 0.9),
+    st.booleans(),
+    st.sampled_from([2.0, 3.5]),
+)
+def test_scores_are_ordered_on_a_map_with_turnaround_points(
+    seed: int, motion: float, rotation: float, open_end: bool, spacing_m: float
+) -> None:
+    # the end costs (stopping at a turnaround point) keep the global search exact
+    hmap = toy_map("grid")
+    fine = hmap.with_turnaround_points(spacing_m=spacing_m)
+    rng = np.random.default_rng(seed)
+    walk = random_walk(hmap, 6, rng=rng, start="00", allow_u_turns=True)
+    segs = segments_of_walk(hmap, walk, rng, motion, rotation)
+    starts = start_at_node(fine, "00", float(walk_headings(hmap, walk)[0]))
+    results = {
+        m: snap(fine, segs, starts, method=m, metric="gaussian", open_end=open_end)
+        for m in METHODS
+    }
+    wide = snap(fine, segs, starts, method="beam", beam_width=200, open_end=open_end)
+    assert results["global"].score <= wide.score + 1e-9
+    assert results["global"].score <= results["beam"].score + 1e-9
+    assert results["beam"].score <= results["greedy"].score + 1e-9
+    for r in results.values():
+        assert is_walk(fine, r.intersections)
+        assert r.score == pytest.approx(sum(s.cost for s in r.segments))
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 10_000), st.floats(0.0, 0.4), st.floats(0.0, 1.0))
 def test_beam_of_width_one_is_greedy(seed: int, motion: float, rotation: float) -> None:
