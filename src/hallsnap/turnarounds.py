@@ -1,7 +1,7 @@
 """Turning back in the middle of a hallway: reading a match in terms of the building.
 
-:func:`hallsnap.snap_odometry` snaps, by default, onto a copy of the map with a
-turnaround point every 2 m along every hallway
+With ``turnaround_spacing_m`` (``--turnarounds``), :func:`hallsnap.snap_odometry` snaps
+onto a copy of the map with a turnaround point every few metres along every hallway
 (:meth:`~hallsnap.HallwayMap.with_turnaround_points`), so that a device may turn back
 anywhere.  The functions here move starts made on the caller's map onto that copy
 (:func:`anchor_starts`), and read a path on it back as a building has it: its
