@@ -29,6 +29,7 @@ from typing import Any, NamedTuple, TypeVar, overload
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.arrays import concat_ranges
 from hallsnap.errors import MapError
 from hallsnap.geometry import wrap_angle
 
@@ -366,7 +367,7 @@ class HallwayMap:
         pieces = pieces.astype(np.int64)
         new = pieces - 1  # points inside each hallway
         hall = np.repeat(np.arange(length.size, dtype=np.int64), new)
-        k = _ranges(np.ones(length.size, dtype=np.int64), new)  # 1 .. pieces - 1
+        k = concat_ranges(np.ones(length.size, dtype=np.int64), new)  # 1 .. pieces - 1
         fraction = k / pieces[hall]
         a, b = self.xy_m[self.hallways[hall, 0]], self.xy_m[self.hallways[hall, 1]]
         xy = np.vstack([self.xy_m, a + (b - a) * fraction[:, None]])
@@ -581,13 +582,6 @@ def _directed_hallways(hmap: HallwayMap) -> tuple[IntArray, IntArray]:
     return pairs[order, 0], pairs[order, 1]
 
 
-def _ranges(starts: IntArray, counts: IntArray) -> IntArray:
-    """``starts[i], ..., starts[i] + counts[i] - 1`` for every ``i``, concatenated."""
-    total = int(counts.sum())
-    shift = np.repeat(starts - (np.cumsum(counts) - counts), counts)
-    return np.asarray(np.arange(total, dtype=np.int64) + shift, dtype=np.int64)
-
-
 def _fan_out(src: IntArray, at: IntArray, n: int) -> tuple[IntArray, IntArray]:
     """Every directed hallway leaving ``at[k]``, for every ``k``, as pairs ``(k, e)``.
 
@@ -599,7 +593,7 @@ def _fan_out(src: IntArray, at: IntArray, n: int) -> tuple[IntArray, IntArray]:
     first = leaving[at]
     counts = leaving[at + 1] - first
     k = np.repeat(np.arange(at.size, dtype=np.int64), counts)
-    return k, _ranges(first, counts)
+    return k, concat_ranges(first, counts)
 
 
 def _straight_continuations(
@@ -665,7 +659,7 @@ def _extend(
     offsets, onward = follow
     counts = offsets[level.edge + 1] - offsets[level.edge]
     parent = np.repeat(np.arange(level.edge.size, dtype=np.int64), counts)
-    edge = onward[_ranges(offsets[level.edge], counts)]
+    edge = onward[concat_ranges(offsets[level.edge], counts)]
     length = level.length_m[parent] + step_m[edge]
     short = length <= max_length_m
     parent, edge, length = parent[short], edge[short], length[short]

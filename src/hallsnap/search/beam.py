@@ -25,12 +25,13 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.arrays import concat_ranges
 from hallsnap.errors import SnapError
 from hallsnap.map import HallwayMap, Moves
 from hallsnap.search.costs import step_costs, travel_updates
 from hallsnap.search.metrics import Metric
 from hallsnap.search.start import Start
-from hallsnap.search.states import StateSpace, _ranges, end_costs, first_moves
+from hallsnap.search.states import StateSpace, end_costs, first_moves
 from hallsnap.segment import Segment
 
 __all__ = ["beam"]
@@ -72,7 +73,7 @@ def beam(
     history: list[tuple[NDArray[np.int64], NDArray[np.int64]]] = [(keep, first.move[keep])]
     for k in range(1, len(segments)):
         counts = space.src_offsets[state + 1] - space.src_offsets[state]
-        t = space.src_order[_ranges(space.src_offsets[state], counts)]
+        t = space.src_order[concat_ranges(space.src_offsets[state], counts)]
         parent = np.repeat(np.arange(state.size), counts)
         step = step_costs(
             metric,

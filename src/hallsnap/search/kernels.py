@@ -38,6 +38,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.arrays import concat_ranges
+
 __all__ = ["Graph", "advance", "compiled_available", "trace"]
 
 logger = logging.getLogger(__name__)
@@ -161,7 +163,7 @@ def _candidates(
 ) -> tuple[IntArray, FloatArray]:
     """Every transition out of a live state, sorted (so by arrival state), and its total."""
     fan = graph.src_offsets[live + 1] - graph.src_offsets[live]
-    t = graph.src_order[_ranges(graph.src_offsets[live], fan)]
+    t = graph.src_order[concat_ranges(graph.src_offsets[live], fan)]
     total = np.repeat(score, fan) + row[graph.kind[t]]
     order = np.argsort(t)
     return t[order], total[order]
@@ -169,13 +171,6 @@ def _candidates(
 
 def _concat(parts: list[NDArray[np.int32]]) -> NDArray[np.int32]:
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int32)
-
-
-def _ranges(starts: IntArray, counts: IntArray) -> IntArray:
-    """``concatenate([arange(s, s + c) for s, c in zip(starts, counts)])``, vectorised."""
-    total = int(counts.sum())
-    offsets = np.repeat(np.cumsum(counts) - counts, counts)
-    return np.asarray(np.repeat(starts, counts) + np.arange(total) - offsets, dtype=np.int64)
 
 
 def _advance_loop(

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.arrays import concat_ranges
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap, Moves
 from hallsnap.search.start import Start
@@ -93,7 +94,7 @@ class StateSpace:
         heading = _state_headings(hmap, n_states)
         counts = moves.offsets[head + 1] - moves.offsets[head]
         src = np.repeat(np.arange(n_states, dtype=np.int64), counts)
-        move = _ranges(moves.offsets[head], counts)
+        move = concat_ranges(moves.offsets[head], counts)
         order = np.argsort(arrive[move], kind="stable")
         src, move = src[order], move[order]
         dest = arrive[move]
@@ -189,15 +190,6 @@ def _state_headings(hmap: HallwayMap, n_states: int) -> FloatArray:
     out = np.empty(n_states)
     out[0::2], out[1::2] = forward, wrap_angle(forward + np.pi)
     return out
-
-
-def _ranges(starts: IntArray, counts: IntArray) -> IntArray:
-    """``concatenate([arange(s, s + c) for s, c in zip(starts, counts)])``, vectorised."""
-    total = int(counts.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    offsets = np.repeat(np.cumsum(counts) - counts, counts)
-    return np.asarray(np.repeat(starts, counts) + np.arange(total) - offsets, dtype=np.int64)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
