@@ -61,3 +61,14 @@ def test_arrays_are_copied_and_read_only() -> None:
     dm[1] = 5.0
     assert odo.dm[1] == 1.0
     assert not odo.dm.flags.writeable
+
+
+def test_dead_reckoning_is_the_midpoint_rule_to_the_last_bit() -> None:
+    rng = np.random.default_rng(5)
+    dm, dr = rng.normal(0.05, 0.02, 1000), rng.normal(0, 0.03, 1000)
+    x, y, theta = Odometry(np.arange(1000.0), dm, dr).dead_reckon(2.0, -1.0, 0.3)
+    want = 0.3 + np.cumsum(dr)
+    mid = want - dr / 2
+    assert np.array_equal(theta, want)
+    assert np.array_equal(x, 2.0 + np.cumsum(dm * np.cos(mid)))
+    assert np.array_equal(y, -1.0 + np.cumsum(dm * np.sin(mid)))

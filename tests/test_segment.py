@@ -120,3 +120,14 @@ def test_a_u_turn_at_the_end_of_a_short_dead_end_is_its_own_turn(
     odo = walk_odometry(hmap, ["A", "B", "D", "B", "C"], rng=rng, noise=WOBBLY, speed_mps=1.1)
     segs = segment_turns(odo, min_length_m=1.8)
     assert [round(np.degrees(s.turn_rad) / 90) for s in segs] == [0, 1, 2, 1]
+
+
+def test_the_running_sums_are_those_of_track_of() -> None:
+    from hallsnap.segment import _track
+    from hallsnap.turns import Track
+
+    rng = np.random.default_rng(3)
+    odo = Odometry(np.arange(500) * 0.05, rng.normal(0.05, 0.1, 500), rng.normal(0, 0.05, 500))
+    fast, plain = _track(odo), Track.of(odo)
+    for name in ("t", "heading", "travelled", "distance", "weight_sum", "weighted_heading_sum"):
+        assert np.array_equal(getattr(fast, name), getattr(plain, name)), name

@@ -139,8 +139,20 @@ class Odometry:
         x, y, theta : ndarray, shape (n,)
             Pose after every sample; ``theta`` is unwrapped (cumulative).
         """
-        theta = heading0_rad + np.cumsum(self.dr)
-        mid = theta - self.dr / 2
-        x = x0_m + np.cumsum(self.dm * np.cos(mid))
-        y = y0_m + np.cumsum(self.dm * np.sin(mid))
-        return x, y, theta
+        theta = np.cumsum(self.dr)
+        theta += heading0_rad
+        mid = self.dr / 2
+        np.subtract(theta, mid, out=mid)
+        return (
+            _integrate(self.dm, np.cos(mid), x0_m),
+            _integrate(self.dm, np.sin(mid), y0_m),
+            theta,
+        )
+
+
+def _integrate(dm: FloatArray, direction: FloatArray, start: float) -> FloatArray:
+    """``start + cumsum(dm * direction)``, in place in ``direction`` (one array, not three)."""
+    np.multiply(dm, direction, out=direction)
+    np.cumsum(direction, out=direction)
+    direction += start
+    return direction

@@ -117,16 +117,20 @@ def place_samples(
     vx, vy, v_arc, seg_vertex = _polyline(hmap, result)
     seg_arc = v_arc[seg_vertex]
     frame = segment_frame(hmap, odometry, result, open_end=open_end)
-    seg = frame.segment
-    run_m = np.array([s.hm_m for s in result.segments], dtype=np.float64)[seg]
-    arc = seg_arc[seg] + np.clip(frame.along_m / run_m, 0.0, 1.0) * np.diff(seg_arc)[seg]
+    counts = np.bincount(frame.segment, minlength=len(result.segments))
+    run_m = np.array([s.hm_m for s in result.segments], dtype=np.float64)
+    arc = np.clip(frame.along_m / np.repeat(run_m, counts), 0.0, 1.0)
+    arc *= np.repeat(np.diff(seg_arc), counts)
+    arc += np.repeat(seg_arc[:-1], counts)
     x, y = np.interp(arc, v_arc, vx), np.interp(arc, v_arc, vy)
     # the hallway a sample is on, within its own segment's run (a sample at a vertex
     # belongs to the run it is finishing or starting, not to its neighbour's)
-    piece = np.clip(
-        np.searchsorted(v_arc, arc, side="right") - 1,
-        seg_vertex[:-1][seg],
-        seg_vertex[1:][seg] - 1,
+    piece = np.searchsorted(v_arc, arc, side="right") - 1
+    np.clip(
+        piece,
+        np.repeat(seg_vertex[:-1], counts),
+        np.repeat(seg_vertex[1:] - 1, counts),
+        out=piece,
     )
     theta = np.arctan2(np.diff(vy), np.diff(vx))[piece]
     if np.isfinite(side_trip_m):

@@ -127,7 +127,7 @@ def segment_turns(
         At least one; consecutive segments share no samples and cover the whole log.
     """
     _check_knobs(window_s, min_turn_rad, min_length_m)
-    track = Track.of(odometry)
+    track = _track(odometry)
     turns = detect_turns(
         track, window_s=window_s, min_turn_rad=min_turn_rad, slow_window_s=slow_window_s
     )
@@ -135,7 +135,27 @@ def segment_turns(
         track, turns, min_turn_rad=min_turn_rad, min_length_m=min_length_m, settle_m=settle_m
     )
     turns, rotations = _with_reversals(track, turns, rotations, min_length_m, settle_m)
-    return _build_segments(odometry, turns, rotations, track.distance, min_length_m)
+    return _build_segments(odometry, turns, rotations, track, min_length_m)
+
+
+def _track(odometry: Odometry) -> Track:
+    """``Track.of(odometry)``, the same numbers, in fewer passes over the log.
+
+    Every running sum is written straight into its array, and the travel-weighted
+    sums start with the running distance (their first weight is 0).
+    """
+    n = len(odometry)
+    heading, travelled, distance = np.empty(n + 1), np.empty(n + 1), np.empty(n + 2)
+    heading[0] = travelled[0] = distance[0] = distance[1] = 0.0
+    np.cumsum(odometry.dr, out=heading[1:])
+    np.cumsum(odometry.dm, out=travelled[1:])
+    weight = np.abs(odometry.dm)
+    np.cumsum(weight, out=distance[2:])
+    weight *= heading[1:]  # sample i weighs its travel with its heading after it
+    weighted = np.empty(n + 2)
+    weighted[0] = weighted[1] = 0.0
+    np.cumsum(weight, out=weighted[2:])
+    return Track(odometry.t, heading, travelled, distance[1:], distance, weighted)
 
 
 def _with_reversals(
@@ -170,10 +190,11 @@ def _build_segments(
     odometry: Odometry,
     turns: list[Turn],
     rotations: FloatArray,
-    distance: FloatArray,
+    track: Track,
     min_length_m: float,
 ) -> tuple[Segment, ...]:
     n = len(odometry)
+    distance = track.distance
     peaks = [t.peak for t in turns]
     turn_rad = rotations.tolist()
     first_turn = 0.0
@@ -184,8 +205,7 @@ def _build_segments(
         peaks.pop()  # a last turn with no travel after it changes nothing
         turn_rad.pop()
     bounds = np.array([0, *peaks, n], dtype=np.int64)
-    travelled = np.concatenate([[0.0], np.cumsum(odometry.dm)])
-    lengths = travelled[bounds[1:]] - travelled[bounds[:-1]]
+    lengths = track.travelled[bounds[1:]] - track.travelled[bounds[:-1]]
     t = odometry.t
     return tuple(
         Segment(

@@ -81,7 +81,7 @@ def segment_frame(
     counts = np.diff(np.append(first, len(odometry)))
     seg = np.repeat(np.arange(first.size), counts)
     x, y, theta = odometry.dead_reckon(0.0, 0.0, 0.0)
-    bx, by = np.r_[0.0, x][first], np.r_[0.0, y][first]  # where each segment begins
+    bx, by = _before(x, first), _before(y, first)  # where each segment begins
     last = np.append(first[1:], len(odometry)) - 1
     cx, cy = x[last] - bx, y[last] - by
     chord = np.hypot(cx, cy)
@@ -90,16 +90,32 @@ def segment_frame(
     start = np.array([s.start_xy_m for s in result.segments], dtype=np.float64)
     end = hmap.xy_m[[s.nodes[-1] for s in result.segments]]
     turn = np.arctan2(end[:, 1] - start[:, 1], end[:, 0] - start[:, 0]) - np.arctan2(cy, cx)
-    dx, dy, k = x - bx[seg], y - by[seg], scale[seg]
+    x -= np.repeat(bx, counts)  # x, y: from where the segment begins
+    y -= np.repeat(by, counts)
+    ux, uy, k = np.repeat(ux, counts), np.repeat(uy, counts), np.repeat(scale, counts)
+    theta += np.repeat(turn, counts)
     return SegmentFrame(
         segment=seg,
-        along_m=(dx * ux[seg] + dy * uy[seg]) * k,
-        left_m=(dy * ux[seg] - dx * uy[seg]) * k,
-        heading_rad=wrap_angle(theta + turn[seg]),
+        along_m=_times(x * ux + y * uy, k),
+        left_m=_times(y * ux - x * uy, k),
+        heading_rad=wrap_angle(theta),
         travel_m=np.cumsum(np.abs(odometry.dm)),
         run_start_xy_m=start,
         run_end_xy_m=np.asarray(end, dtype=np.float64),
     )
+
+
+def _before(values: FloatArray, first: NDArray[np.int64]) -> FloatArray:
+    """``values`` after ``first - 1`` samples: 0 before the first sample."""
+    out = values[np.maximum(first - 1, 0)]
+    out[first == 0] = 0.0
+    return out
+
+
+def _times(values: FloatArray, factor: FloatArray) -> FloatArray:
+    """``values * factor``, in place."""
+    values *= factor
+    return values
 
 
 def _check_cover(first: NDArray[np.int64], ends: list[int], n: int) -> None:

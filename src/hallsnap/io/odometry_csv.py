@@ -58,13 +58,24 @@ def read_odometry_csv(path: str | os.PathLike[str]) -> Odometry:
     usecols = [names.index(c) for c in layout]
     data = _load(p, usecols, len(names), layout)
     cols = dict(zip(layout, data.T, strict=True))
-    problem = first_invalid(*(cols[c] for c in layout[:1]), *((c, cols[c]) for c in layout[1:]))
+    if layout == LAYOUTS[0]:
+        try:  # the constructor checks every value; only a failure needs the line
+            odometry = Odometry(cols["t"], cols["dm"], cols["dr"])
+        except OdometryError:
+            _check_values(p, layout, cols)
+            raise
+        _check_seconds(p, odometry.t)
+        return odometry
+    _check_values(p, layout, cols)
+    _check_seconds(p, cols["t"])
+    return Odometry.from_poses(cols["t"], cols["x"], cols["y"], cols["theta"])
+
+
+def _check_values(p: Path, layout: tuple[str, ...], cols: dict[str, NDArray[np.float64]]) -> None:
+    """Refuse NaN, inf and time going backwards, naming the first line with one."""
+    problem = first_invalid(cols["t"], *((c, cols[c]) for c in layout[1:]))
     if problem is not None:
         raise OdometryError(f"{p} line {_line_of_row(p, problem[0])}: {problem[1]}")
-    _check_seconds(p, cols["t"])
-    if layout == LAYOUTS[0]:
-        return Odometry(cols["t"], cols["dm"], cols["dr"])
-    return Odometry.from_poses(cols["t"], cols["x"], cols["y"], cols["theta"])
 
 
 MAX_STEP_S = 60.0
@@ -72,7 +83,10 @@ MAX_STEP_S = 60.0
 
 def _check_seconds(p: Path, t: NDArray[np.float64]) -> None:
     """Refuse times that are plainly not seconds (nanosecond ticks, say)."""
-    step = float(np.median(np.diff(t)))
+    steps = np.diff(t)
+    if 2 * np.count_nonzero(steps > MAX_STEP_S) < steps.size:
+        return  # fewer than half the steps are long: the median is not
+    step = float(np.median(steps))
     if step > MAX_STEP_S:
         hint = " (nanoseconds? divide by 1e9)" if step > 1e6 else ""
         raise OdometryError(
