@@ -20,7 +20,9 @@ pose:
   argument at the library's current default (so the table follows hallsnap's development);
   the time is that call's, the median of ``--repeat`` calls (default 3) after one untimed
   warm-up call (the first call in a process also loads numba's cached search loops when
-  numba is installed; its time is printed under the table).
+  numba is installed; its time is printed under the table).  Three rows: the defaults;
+  with turnaround points every ``TURNAROUND_SPACING_M``; and with ``excursions=True``
+  (chord segments, excursions off the map into rooms, turnaround points every metre).
 - **particle filter**: :mod:`peers.particle_filter` with its default configuration and
   ``--particles``; run once per seed in ``--seeds`` (default 0, 1, 2), the row is the mean
   over seeds of every statistic and of the run time (the range of "within 2 m" over the
@@ -72,7 +74,7 @@ def score(log: Log, t: FloatArray, x: FloatArray, y: FloatArray, time_s: float) 
 
 
 def run_hallsnap(
-    log: Log, repeat: int, turnaround_spacing_m: float | None = None
+    log: Log, repeat: int, turnaround_spacing_m: float | None = None, excursions: bool = False
 ) -> tuple[Score, float]:
     """Score of the snapped path; time: median of ``repeat`` calls after a warm-up call.
 
@@ -90,6 +92,7 @@ def run_hallsnap(
             starts,
             open_end=True,
             turnaround_spacing_m=turnaround_spacing_m,
+            excursions=excursions,
         )
         times.append(time.perf_counter() - tic)
     p = match.path
@@ -162,11 +165,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         snap, first_s = run_hallsnap(log, args.repeat)
         turning, _ = run_hallsnap(log, args.repeat, TURNAROUND_SPACING_M)
+        rooms, _ = run_hallsnap(log, args.repeat, excursions=True)
         pf_runs = [run_filter(log, config, seed) for seed in args.seeds]
         pf = mean_score(pf_runs)
         rows = [
             ("hallsnap (defaults, open_end)", snap),
             (f"hallsnap, turnaround points every {TURNAROUND_SPACING_M:g} m", turning),
+            ("hallsnap, excursions (`--excursions`)", rooms),
             (f"particle filter ({args.particles} particles, {seeds_label})", pf),
             ("dead reckoning", run_dead_reckoning(log)),
         ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hallsnap import HallwayMap
+from hallsnap import HallwayMap, Odometry
 
 TOY_MAPS = {
     "corridor": ([("A", 0, 0), ("B", 20, 0)], [("A", "B")]),
@@ -53,3 +53,17 @@ def rng() -> np.random.Generator:
 @pytest.fixture
 def grid_map() -> HallwayMap:
     return toy_map("grid")
+
+
+def legs_odometry(*legs: tuple[float, float], rate_hz: float = 10.0) -> Odometry:
+    """Noise-free odometry of straight legs ``(turn before it, length)`` at 1 m/s.
+
+    Each turn is one sample on the spot, before the leg's samples.
+    """
+    dm, dr = [np.zeros(1)], [np.zeros(1)]
+    for turn, length in legs:
+        n = round(length * rate_hz)
+        dm += [np.zeros(1), np.full(n, length / n)]
+        dr += [np.array([turn]), np.zeros(n)]
+    m, r = np.concatenate(dm), np.concatenate(dr)
+    return Odometry(np.arange(m.size) / rate_hz, m, r)

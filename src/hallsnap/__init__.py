@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import logging
 
+from hallsnap.chords import segment_chords
 from hallsnap.errors import HallsnapError, InputFileError, MapError, OdometryError, SnapError
+from hallsnap.excursion_path import place_excursions
 from hallsnap.map import HallwayMap, Moves
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
@@ -39,6 +41,7 @@ from hallsnap.search import (
     start_at_node,
     start_at_pose,
 )
+from hallsnap.search.excursions import snap_excursions
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.simulate import OdometryNoise, random_walk, walk_odometry
 
@@ -63,12 +66,15 @@ __all__ = [
     "SnappedSegment",
     "Start",
     "__version__",
+    "place_excursions",
     "place_samples",
     "random_walk",
     "relative_similarity",
     "sampled_distance",
+    "segment_chords",
     "segment_turns",
     "snap",
+    "snap_excursions",
     "snap_odometry",
     "start_at_node",
     "start_at_pose",

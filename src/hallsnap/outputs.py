@@ -187,8 +187,7 @@ class Corrections:
         try:
             segs = summary["segments"]
             values = [
-                [float(s[k]) for k in ("t_start", "motion_error", "rotation_error_rad")]
-                for s in segs
+                [float(s["t_start"]), *(_float_or_nan(s[k]) for k in _CORRECTIONS)] for s in segs
             ]
             doubtful = [bool(s.get("doubtful", False)) for s in segs]
         except (KeyError, TypeError, ValueError) as err:
@@ -198,6 +197,14 @@ class Corrections:
             ) from err
         a = np.array(values, dtype=np.float64).reshape(-1, 3)
         return cls(a[:, 0], a[:, 1], a[:, 2], np.array(doubtful, dtype=bool))
+
+
+_CORRECTIONS = ("motion_error", "rotation_error_rad")
+
+
+def _float_or_nan(value: Any) -> float:
+    """A correction from ``summary.json``: ``null`` (an excursion off the map) is NaN."""
+    return float("nan") if value is None else float(value)
 
 
 def _start_report(files: OutputSet, hmap: HallwayMap, match: PathMatch) -> background.Job | None:

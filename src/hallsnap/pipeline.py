@@ -29,16 +29,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hallsnap.chords import segment_chords
 from hallsnap.corridors import merge_length_m, turn_threshold_rad
 from hallsnap.errors import SnapError
+from hallsnap.excursion_path import place_excursions
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
 from hallsnap.search import Method, Metric, Ranked, SnapResult, Start, alternatives, snap
+from hallsnap.search.excursions import snap_excursions
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.turnarounds import anchor_starts, waypoints
 
 __all__ = [
+    "EXCURSION_SPACING_M",
     "TURNAROUND_SPACING_M",
     "PathMatch",
     "merge_length_m",
@@ -49,6 +53,7 @@ __all__ = [
 ]
 
 TURNAROUND_SPACING_M = 2.0  # the spacing suggested for turnaround points (off by default)
+EXCURSION_SPACING_M = 1.0  # turnaround points when snapping with excursions
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -92,6 +97,7 @@ def snap_odometry(
     open_end: bool = False,
     beam_width: int = 5,
     turnaround_spacing_m: float | None = None,
+    excursions: bool = False,
 ) -> PathMatch:
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
@@ -118,6 +124,19 @@ def snap_odometry(
     fits hides motion-scale error from ``--calibrate``.  On the real intel and fr079 logs,
     which turn back in corridors, it helps (within 2 m: 31 -> 36 %, 13 -> 15 %).
 
+    With ``excursions``, the device may leave the map (into rooms) and come back
+    (:mod:`hallsnap.search.excursions`): the log is cut into chords of its dead-reckoned
+    track (:func:`hallsnap.segment_chords`, instead of at its turns), and snapped by
+    global search onto the map with a turnaround point every ``turnaround_spacing_m``
+    (default ``EXCURSION_SPACING_M``, 1 m), where an excursion can land and the device
+    can turn back.  Its samples are placed by :func:`hallsnap.place_excursions`.  It is
+    what real robot logs need (``benchmarks/README.md``: on the intel and fr079 logs,
+    within 2 m 31 -> 53 % and 13 -> 25 %), and it is off by default because it needs a
+    known start, has only global search, and keeps a table of segments times states
+    (:data:`hallsnap.search.excursions.MAX_CELLS`).  ``window_s``, ``min_turn_rad``,
+    ``min_length_m``, ``settle_m`` and ``metric`` do not apply; ``open_end`` lifts the
+    prior against ending at a turnaround point.
+
     The other keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
     ``min_length_m``, ``settle_m``), :func:`hallsnap.snap` (``starts``, which may be
     ``None`` for an unknown start, ``method``, ``metric``, ``straight_tolerance_deg``,
@@ -126,8 +145,9 @@ def snap_odometry(
     Raises
     ------
     SnapError
-        If ``turnaround_spacing_m`` is neither ``None`` nor a positive finite number (and
-        as :func:`hallsnap.snap` does).
+        If ``turnaround_spacing_m`` is neither ``None`` nor a positive finite number; with
+        ``excursions``, if ``starts`` is ``None`` or ``method`` is not global (and as
+        :func:`hallsnap.snap` and :func:`~hallsnap.search.excursions.snap_excursions` do).
 
     Examples
     --------
@@ -153,6 +173,16 @@ def snap_odometry(
             "turnaround_spacing_m: expected a positive finite distance or None, "
             f"got {turnaround_spacing_m}"
         )
+    if excursions:
+        return _snap_with_excursions(
+            hmap,
+            odometry,
+            starts,
+            method=method,
+            spacing_m=turnaround_spacing_m or EXCURSION_SPACING_M,
+            straight_tolerance_deg=straight_tolerance_deg,
+            open_end=open_end,
+        )
     segments = segment_turns(
         odometry,
         window_s=window_s,
@@ -175,6 +205,34 @@ def snap_odometry(
     )
     path = place_samples(_with_whole_hallways(on, hmap), odometry, result, open_end=open_end)
     return PathMatch(odometry, segments, result, path, on)
+
+
+def _snap_with_excursions(
+    hmap: HallwayMap,
+    odometry: Odometry,
+    starts: Sequence[Start] | None,
+    *,
+    method: str | Method,
+    spacing_m: float,
+    straight_tolerance_deg: float,
+    open_end: bool,
+) -> PathMatch:
+    """:func:`snap_odometry` with ``excursions``: chords, global search, excursions."""
+    if starts is None:
+        raise SnapError("excursions: expected a known start (a node or a pose), got none")
+    name = method.value if isinstance(method, Method) else str(method)
+    if name != Method.GLOBAL.value:
+        raise SnapError(f"excursions: expected method 'global' (the only one), got {name!r}")
+    on = hmap.with_turnaround_points(spacing_m=spacing_m)
+    result = snap_excursions(
+        on,
+        segment_chords(odometry),
+        anchor_starts(on, starts) or (),
+        straight_tolerance_deg=straight_tolerance_deg,
+        open_end=open_end,
+    )
+    path = place_excursions(on, odometry, result)
+    return PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
 
 
 def _with_whole_hallways(on: HallwayMap, hmap: HallwayMap) -> HallwayMap:

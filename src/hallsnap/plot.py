@@ -177,8 +177,18 @@ def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> A
         float(start.xy_m[0]), float(start.xy_m[1]), start.heading_rad
     )
     plot_trajectory(x, y, ax, color=RAW_COLOUR, linewidth=1, label="dead reckoning", zorder=3)
-    v = match.path.vertices_xy_m
-    ax.plot(v[:, 0], v[:, 1], color=PATH_COLOUR, linewidth=2.5, label="snapped path", zorder=4)
+    on, off = _on_and_off_map(match)
+    ax.plot(on[:, 0], on[:, 1], color=PATH_COLOUR, linewidth=2.5, label="snapped path", zorder=4)
+    if off.size:
+        ax.plot(
+            off[:, 0],
+            off[:, 1],
+            color=PATH_COLOUR,
+            linewidth=1.2,
+            linestyle="--",
+            label="excursions off the map",
+            zorder=4,
+        )
     ax.plot(
         *start.xy_m,
         marker="o",
@@ -198,6 +208,29 @@ def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> A
     ax.set_ylabel("y (m)")
     ax.legend(fontsize=7, loc="best")
     return ax
+
+
+def _on_and_off_map(match: PathMatch) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The snapped path's polyline on the map, and its samples off it, NaN between pieces.
+
+    An excursion (:mod:`hallsnap.search.excursions`) is a jump in the polyline from where
+    it left the map to where it came back; its samples show where it went.
+    """
+    v, path = match.path.vertices_xy_m, match.path
+    on: list[NDArray[np.float64]] = []
+    off: list[NDArray[np.float64]] = []
+    gap = np.full((1, 2), np.nan)
+    at = 0  # the polyline's vertex where the piece starts
+    for s in match.result.segments:
+        end = at + len(s.nodes) - 1
+        if s.off_map:
+            i, j = s.segment.i_start, s.segment.i_end
+            off += [v[at : at + 1], np.column_stack([path.x[i:j], path.y[i:j]]), gap]
+            on.append(gap)
+        else:
+            on.append(v[at : end + 1])
+        at = end
+    return np.vstack(on or [v]), np.vstack(off) if off else np.zeros((0, 2))
 
 
 def save_report(path: str | os.PathLike[str], hmap: HallwayMap, match: PathMatch) -> None:

@@ -108,7 +108,9 @@ def waypoints(hmap: HallwayMap, nodes: Sequence[int]) -> tuple[int, ...]:
     merely passed straight through are left out, and so is one where it stops, so that
     it ends with the last intersection it reached (or turned back at); one where it
     starts is replaced by the intersection behind it on its hallway, as for a start pose.
-    A turnaround point where the path turns back stays.
+    A turnaround point where the path turns back stays.  A point repeated (an excursion
+    off the map that came back where it left, :mod:`hallsnap.search.excursions`) is
+    listed once.
 
     Examples
     --------
@@ -120,6 +122,7 @@ def waypoints(hmap: HallwayMap, nodes: Sequence[int]) -> tuple[int, ...]:
     ['A', 'A~B@6', 'A']
     """
     flags = hmap.turnaround
+    nodes = [nodes[k] for k in _distinct(nodes)]
     if not flags.any():
         return tuple(nodes)
     back = np.asarray(_reversals(nodes), dtype=np.bool_)
@@ -144,17 +147,19 @@ def turnarounds(match: PathMatch) -> tuple[Turnaround, ...]:
     ...  for a, b in [u.hallway]]
     [('A', 'B', 12.0, 24.0)]
     """
-    hmap, nodes = match.hmap, match.result.intersections
+    hmap, every = match.hmap, match.result.intersections
+    kept = _distinct(every)
+    nodes = [every[k] for k in kept]
     found = np.flatnonzero(np.asarray(_reversals(nodes), dtype=np.bool_))
     found = found[hmap.turnaround[np.asarray(nodes)[found]]]
     out = []
-    for k in found.tolist():  # a path's vertices are its intersections, in order
+    for k in found.tolist():
         node = nodes[k]
         first, second = _hallway_ends(hmap, node)
         xy = hmap.xy_m[node]
         out.append(
             Turnaround(
-                float(match.path.vertices_t[k]),
+                float(match.path.vertices_t[kept[k]]),  # vertices: the intersections
                 node,
                 (first, second),
                 float(np.hypot(*(xy - hmap.xy_m[first]))),
@@ -162,6 +167,11 @@ def turnarounds(match: PathMatch) -> tuple[Turnaround, ...]:
             )
         )
     return tuple(out)
+
+
+def _distinct(nodes: Sequence[int]) -> list[int]:
+    """Positions in ``nodes`` of the first of every run of equal ones."""
+    return [k for k in range(len(nodes)) if k == 0 or nodes[k] != nodes[k - 1]]
 
 
 def _reversals(nodes: Sequence[int]) -> list[bool]:

@@ -322,6 +322,14 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         "apart, e.g. 2 (default 0: only at intersections; not with --method greedy)",
     )
     p.add_argument(
+        "--excursions",
+        action="store_true",
+        help="the device may leave the map (into rooms) and come back: cut the log into "
+        "chords of its track and snap them by global search with excursions, landing "
+        "anywhere on the hallways (turnaround points every --turnarounds M, default 1); "
+        "needs a known start; not with --alternatives or --calibrate",
+    )
+    p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
     )
     p.add_argument("--no-plot", action="store_true", help="do not draw report.png")

@@ -94,6 +94,7 @@ def _run(
         open_end=args.open_end,
         beam_width=max(1, args.beam_width),
         turnaround_spacing_m=args.turnarounds or None,
+        excursions=args.excursions,
     )
     if not getattr(args, "calibrate", False):
         return snapper(odometry), None
@@ -122,6 +123,9 @@ class _SnapRun:
 
 def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
+    if args.excursions and (args.alternatives or getattr(args, "calibrate", False)):
+        option = "--alternatives" if args.alternatives else "--calibrate"
+        raise HallsnapError(f"{option}: not with --excursions (one path, from chords)")
     hmap = _load_map(args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
@@ -307,10 +311,20 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     ids = route_ids(match)
     route = " > ".join(ids if len(ids) <= 16 else [*ids[:8], "...", *ids[-7:]])
     back = turnarounds(match)
-    if back:
-        route += f" ({len(back)} turnaround{'s' if len(back) != 1 else ''} mid-hallway)"
-    motion = np.median([abs(s.motion_error) for s in r.segments]) * 100
-    rotation = np.degrees(np.median([abs(s.rotation_error_rad) for s in r.segments]))
+    away = sum(s.off_map for s in r.segments)
+    notes = [
+        f"{n} {what}{'s' if n != 1 else ''} {where}"
+        for n, what, where in (
+            (len(back), "turnaround", "mid-hallway"),
+            (away, "excursion", "off the map"),
+        )
+        if n
+    ]
+    if notes:
+        route += f" ({', '.join(notes)})"
+    on_map = [s for s in r.segments if not s.off_map] or list(r.segments)
+    motion = np.median([abs(s.motion_error) for s in on_map]) * 100
+    rotation = np.degrees(np.median([abs(s.rotation_error_rad) for s in on_map]))
     return "\n".join(
         [
             f"snapped {len(match.odometry)} samples ({match.odometry.duration_s:.0f} s) in "

@@ -2,8 +2,9 @@
 
 - ``summary.json``: the method, the metric, the intersections in order (the start first,
   those passed straight through included), where the path turned back between
-  intersections, the score, and one record per segment with its times, the run it was
-  snapped to and the corrections the snap needed.
+  intersections, the excursions off the map (with ``excursions``), the score, and one
+  record per segment with its times, the run it was snapped to and the corrections the
+  snap needed (``null`` for an excursion, which was not matched to a hallway).
 - ``path.csv``: ``t,x,y,theta``, one row per odometry sample (metres, radians).
 - ``path.geojson``: the path as a LineString (metres in the map frame, with the time of
   each vertex) and the intersections passed as Points.
@@ -14,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -26,6 +28,7 @@ from hallsnap.map import HallwayMap
 from hallsnap.noise import noise_of
 from hallsnap.path import SnappedPath
 from hallsnap.pipeline import PathMatch
+from hallsnap.search import SnappedSegment
 from hallsnap.turnarounds import turnarounds, waypoints
 
 __all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_path_csv"]
@@ -65,6 +68,7 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
             }
             for u in turnarounds(match)
         ],
+        "excursions": [_excursion_dict(ids, s) for s in result.segments if s.off_map],
         "score": result.score,
         "noise": noise.as_dict(),
         "segments": [
@@ -73,15 +77,16 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
                 "t_start": s.segment.t_start,
                 "t_end": s.segment.t_end,
                 "from": ids[s.nodes[0]],
-                "to": ids[s.nodes[-1]],
+                "to": _landed(ids, s),
                 "via": [ids[i] for i in s.nodes[1:-1] if not turn[i]],
+                "off_map": s.off_map,
                 "dM": s.segment.length_m,
                 "dR": s.segment.turn_rad,
                 "hM": s.hm_m,
-                "hR": s.hr_rad,
+                "hR": _number(s.hr_rad),
                 "reversing": s.segment.length_m < 0,
-                "motion_error": s.motion_error,
-                "rotation_error_rad": s.rotation_error_rad,
+                "motion_error": _number(s.motion_error),
+                "rotation_error_rad": _number(s.rotation_error_rad),
                 "cost": s.cost,
                 "doubtful": k in doubts,
                 "doubt": doubts.get(k),
@@ -89,6 +94,27 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
             for k, s in enumerate(result.segments)
         ],
     }
+
+
+def _excursion_dict(ids: Sequence[str], s: SnappedSegment) -> dict[str, Any]:
+    """An excursion off the map: when, where it left and came back, how far it went."""
+    return {
+        "t_start": s.segment.t_start,
+        "t_end": s.segment.t_end,
+        "from": ids[s.nodes[0]],
+        "to": _landed(ids, s),
+        "travel_m": round(s.dm_m, 4),
+    }
+
+
+def _landed(ids: Sequence[str], s: SnappedSegment) -> str | None:
+    """Where a segment ends: ``None`` for an excursion that the log ends in."""
+    return None if s.off_map and len(s.nodes) == 1 else ids[s.nodes[-1]]
+
+
+def _number(value: float) -> float | None:
+    """``value``, or ``None`` (JSON ``null``) for NaN, which JSON has no word for."""
+    return None if np.isnan(value) else value
 
 
 def write_path_csv(path: str | os.PathLike[str], poses: SnappedPath) -> None:

@@ -39,6 +39,12 @@ class SnappedSegment:
     open_end : bool
         The last segment of a log that may stop mid-hallway: falling short of the run
         is no error.
+    off_map : bool
+        An excursion off the map (:mod:`~hallsnap.search.excursions`): ``segment`` is
+        the segments it skipped, merged; ``nodes`` are where it left the map and where
+        it came back (only the first if the log ends off the map); ``hm_m`` is the
+        distance between them, ``dm_m`` its travel, and
+        ``hr_rad`` NaN.  Its corrections are NaN: it was not matched to a hallway.
     """
 
     segment: Segment
@@ -51,6 +57,7 @@ class SnappedSegment:
     dm_m: float
     dr_rad: float
     open_end: bool = False
+    off_map: bool = False
 
     def __post_init__(self) -> None:
         xy = np.array(self.start_xy_m, dtype=np.float64)
@@ -61,14 +68,16 @@ class SnappedSegment:
     def motion_error(self) -> float:
         """``(dM - hM) / hM``: the relative motion correction this snap needed.
 
-        For an open end, only overshooting the run counts.
+        For an open end, only overshooting the run counts; NaN off the map.
         """
+        if self.off_map:
+            return float("nan")
         reach = min(self.hm_m, self.dm_m) if self.open_end else self.hm_m
         return (self.dm_m - reach) / self.hm_m
 
     @property
     def rotation_error_rad(self) -> float:
-        """``dR - hR``, wrapped: the rotation correction this snap needed."""
+        """``dR - hR``, wrapped: the rotation correction this snap needed (NaN off the map)."""
         return float(wrap_angle(self.dr_rad - self.hr_rad))
 
 

@@ -26,7 +26,14 @@ from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap, Moves
 from hallsnap.search.start import Start
 
-__all__ = ["FirstMoves", "StateSpace", "end_costs", "final_costs", "first_moves"]
+__all__ = [
+    "FirstMoves",
+    "StateSpace",
+    "end_costs",
+    "final_costs",
+    "first_moves",
+    "state_headings",
+]
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -91,7 +98,7 @@ class StateSpace:
             edges[np.arange(n_states) // 2, 1],
             edges[np.arange(n_states) // 2, 0],
         )
-        heading = _state_headings(hmap, n_states)
+        heading = state_headings(hmap)
         counts = moves.offsets[head + 1] - moves.offsets[head]
         src = np.repeat(np.arange(n_states, dtype=np.int64), counts)
         move = concat_ranges(moves.offsets[head], counts)
@@ -183,7 +190,9 @@ def _padded_groups(dest: IntArray, starts: IntArray, n_states: int) -> IntArray:
     return into
 
 
-def _state_headings(hmap: HallwayMap, n_states: int) -> FloatArray:
+def state_headings(hmap: HallwayMap) -> FloatArray:
+    """The heading of every arrival state: ``2 h`` along hallway ``h``, ``2 h + 1`` against."""
+    n_states = 2 * hmap.hallways.shape[0]
     a = hmap.xy_m[hmap.hallways[:, 0]]
     b = hmap.xy_m[hmap.hallways[:, 1]]
     forward = np.arctan2(b[:, 1] - a[:, 1], b[:, 0] - a[:, 0])

@@ -1,0 +1,499 @@
+"""Global search that lets the device leave the map: excursions into rooms (beyond the paper).
+
+A robot in an office building drives into rooms that are not on a hallway map.  Matched
+to hallways, a room's segments derail the rest of the path.  :func:`snap_excursions`
+adds a second kind of transition to the dynamic programme over arrival states of
+:mod:`~hallsnap.search.viterbi`: an *excursion* skips one to ``max_segments`` segments,
+moves the device by their dead reckoning (turned into the map by the heading it had when
+it left) and lands it on the nearest point of the map.  It costs
+
+    cost + cost_per_m * travel + 0.5 * (miss / (landing_sigma_m + landing_sigma_per_m * travel))**2
+
+where ``travel`` is the length of the skipped chords and ``miss`` the distance from where
+the dead reckoning ends to the point it lands on.  The device then leaves that point in
+the direction its dead reckoning says, so the next segment's turn is measured from the
+heading it came out of the room with.  A straight run costs the gaussian
+:func:`chord_cost` of its length and turn.  As in the global search of
+:mod:`~hallsnap.search.viterbi`, a path that ends at a turnaround point (rather than at an
+intersection, or off the map) pays ``STOP_COST`` (1) more unless ``open_end``.  Without
+that prior and the U-turn prior, 50 simulated walks with the paper's noise came out right
+half as often (office 38 % against 62 %, grid 28 % against 60 %).
+
+The search is exact over these transitions (a dense Viterbi pass per start, in numpy);
+its memory grows with segments times states, so it suits a log of hours on a building's
+map, not a day on a campus (:data:`MAX_CELLS`).  It is meant for chord segments
+(:func:`hallsnap.segment_chords`) on a map with a turnaround point every metre or so
+(:meth:`hallsnap.HallwayMap.with_turnaround_points`), where a device can turn back, and
+land, anywhere along a hallway; :func:`hallsnap.snap_odometry` with ``excursions=True``
+sets that up.
+
+Examples
+--------
+A device drives 10 m east along a corridor, goes 4 m into a room on its left and back
+(through a door the map does not have), then drives 10 m on:
+
+>>> import numpy as np
+>>> from hallsnap import HallwayMap, Segment, start_at_node
+>>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 20, 0)], [("A", "B")])
+>>> fine = hmap.with_turnaround_points(spacing_m=1.0)
+>>> q = np.pi / 2
+>>> segs = [Segment(0, 10, 0, 0, 1, 0, 1), Segment(1, 4, q, 1, 2, 1, 2),
+...         Segment(2, 4, 2 * q, 2, 3, 2, 3), Segment(3, 10, q, 3, 4, 3, 4)]
+>>> result = snap_excursions(fine, segs, start_at_node(fine, "A", 0.0))
+>>> [(s.off_map, fine.ids[s.nodes[-1]]) for s in result.segments]
+[(False, 'A~B@10'), (True, 'A~B@10'), (False, 'B')]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage  # type: ignore[import-untyped]
+
+from hallsnap.arrays import concat_ranges
+from hallsnap.errors import SnapError
+from hallsnap.geometry import wrap_angle
+from hallsnap.map import HallwayMap, Moves
+from hallsnap.search.metrics import U_TURN_COST, U_TURN_MIN_RAD
+from hallsnap.search.result import SnappedSegment, SnapResult
+from hallsnap.search.start import Start
+from hallsnap.search.states import StateSpace, end_costs, state_headings
+from hallsnap.segment import Segment
+
+__all__ = [
+    "EXCURSION_COST",
+    "EXCURSION_COST_PER_M",
+    "LANDING_SIGMA_M",
+    "LANDING_SIGMA_PER_M",
+    "MAX_CELLS",
+    "MAX_EXCURSION_SEGMENTS",
+    "chord_cost",
+    "snap_excursions",
+]
+
+EXCURSION_COST = 2.0  # -log prior of leaving the map at all
+EXCURSION_COST_PER_M = 0.6  # ... and per metre travelled off it
+LANDING_SIGMA_M = 0.75  # spread of where an excursion's dead reckoning ends (m) ...
+LANDING_SIGMA_PER_M = 0.05  # ... growing with its travel
+MAX_EXCURSION_SEGMENTS = 8  # segments one excursion may skip
+LENGTH_SIGMA_M = 1.0  # a run's length error: at least this spread (m) ...
+LENGTH_SIGMA = 0.15  # ... or this fraction of the segment
+TURN_SIGMA_RAD = 0.35  # a run's turn error spread
+MAX_CELLS = 15_000_000  # segments x states the search keeps (17 bytes each), at most
+RASTER_CELL_M = 0.25  # resolution of the nearest-point lookup for landings
+RASTER_CELLS = 4_000_000  # ... coarsened so that it has at most this many cells
+RASTER_MARGIN_M = 10.0  # ... around the map's points
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+
+
+def chord_cost(
+    dm: float | FloatArray, dr: float | FloatArray, hm: FloatArray, hr: FloatArray
+) -> FloatArray:
+    """Negative log-likelihood of a chord ``{dM, dR}`` on a run ``{hM, hR}``.
+
+    Gaussian errors: the length's spread is ``LENGTH_SIGMA`` of the chord but at least
+    ``LENGTH_SIGMA_M`` (short chords are dominated by where the simplification put their
+    ends), the turn's ``TURN_SIGMA_RAD``; and, as in
+    :func:`~hallsnap.search.metrics.gaussian_cost`, a prior of ``U_TURN_COST`` (2) for a
+    run at least 170 degrees round from the heading before.
+
+    Examples
+    --------
+    >>> chord_cost(10.0, 0.0, np.array([11.5, 10.0, 10.0]), np.array([0.0, 0.35, np.pi]))
+    array([ 0.5      ,  0.5      , 42.2840996])
+    """
+    sigma = np.maximum(LENGTH_SIGMA_M, LENGTH_SIGMA * np.abs(dm))
+    turn = wrap_angle(dr - hr) / TURN_SIGMA_RAD
+    u_turn = np.abs(wrap_angle(hr)) >= U_TURN_MIN_RAD
+    cost = 0.5 * (((dm - hm) / sigma) ** 2 + turn**2) + U_TURN_COST * u_turn
+    return np.asarray(cost, dtype=np.float64)
+
+
+@dataclass(frozen=True, slots=True)
+class _Tuning:
+    cost: float
+    cost_per_m: float
+    sigma_m: float
+    sigma_per_m: float
+    span: int
+
+
+def snap_excursions(
+    hmap: HallwayMap,
+    segments: Sequence[Segment],
+    starts: Sequence[Start],
+    *,
+    straight_tolerance_deg: float = 10.0,
+    cost: float = EXCURSION_COST,
+    cost_per_m: float = EXCURSION_COST_PER_M,
+    landing_sigma_m: float = LANDING_SIGMA_M,
+    landing_sigma_per_m: float = LANDING_SIGMA_PER_M,
+    max_segments: int = MAX_EXCURSION_SEGMENTS,
+    open_end: bool = False,
+) -> SnapResult:
+    """The best path of runs and excursions for ``segments``, over every start given.
+
+    Parameters
+    ----------
+    hmap : HallwayMap
+        Best with turnaround points about every metre.
+    segments : sequence of Segment
+        Chords (:func:`hallsnap.segment_chords`).
+    starts : sequence of Start
+        Known starts (with a heading); the device starts at the map point nearest each.
+    straight_tolerance_deg : float, keyword-only
+        Largest bend still passed straight through (see :meth:`HallwayMap.moves`).
+    cost, cost_per_m, landing_sigma_m, landing_sigma_per_m : float, keyword-only
+        An excursion's cost (see the module docstring).
+    max_segments : int, keyword-only
+        Most segments one excursion may skip.
+    open_end : bool, keyword-only
+        The log may stop anywhere: no prior against ending at a turnaround point.
+
+    Returns
+    -------
+    SnapResult
+        Method ``"global"``, metric ``"excursions"``.  An excursion is one
+        :class:`SnappedSegment` with ``off_map`` set, for the skipped segments merged
+        into one; its ``nodes`` are where it left and where it landed, or only where it
+        left if the log ends off the map.  The segments are numbered afresh, in order.
+
+    Raises
+    ------
+    SnapError
+        If there are no segments or starts, a tuning value is out of range, or the log
+        is too long for the map (more than ``MAX_CELLS`` segments times states).
+    """
+    if not segments:
+        raise SnapError("segments: expected at least one segment, got none")
+    if not starts:
+        raise SnapError("starts: snapping with excursions needs a known start, got none")
+    tuning = _tuning(cost, cost_per_m, landing_sigma_m, landing_sigma_per_m, max_segments)
+    longest = max(abs(s.length_m) for s in segments)
+    moves = hmap.moves(
+        straight_tolerance_deg=straight_tolerance_deg, max_length_m=1.5 * longest + 5.0
+    )
+    lattice = _Lattice.of(hmap, moves, segments)
+    best: SnapResult | None = None
+    for start in starts:
+        found = lattice.solve(start, tuning, open_end=open_end)
+        if best is None or found.score < best.score:
+            best = found
+    assert best is not None
+    return best
+
+
+def _tuning(cost: float, per_m: float, sigma: float, sigma_per_m: float, span: int) -> _Tuning:
+    named = (("cost", cost), ("cost_per_m", per_m), ("landing_sigma_per_m", sigma_per_m))
+    for name, value in named:
+        if not (np.isfinite(value) and value >= 0):
+            raise SnapError(f"{name}: expected a finite value >= 0, got {value}")
+    if not (np.isfinite(sigma) and sigma > 0):
+        raise SnapError(f"landing_sigma_m: expected a positive distance, got {sigma}")
+    if int(span) != span or span < 1:
+        raise SnapError(f"max_segments: expected a whole number >= 1, got {span}")
+    return _Tuning(float(cost), float(per_m), float(sigma), float(sigma_per_m), int(span))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Lattice:
+    """The fixed parts of the search: map, runs, states, the chords' dead reckoning."""
+
+    hmap: HallwayMap
+    moves: Moves
+    space: StateSpace
+    segments: tuple[Segment, ...]
+    state_node: IntArray  # the point each arrival state is at
+    state_heading: FloatArray  # ... and its heading
+    course: FloatArray  # the direction of every chord, from heading 0
+    vertex: FloatArray  # (K + 1, 2): where every chord starts, and the last one ends
+    travel: FloatArray  # (K + 1,): the chords' lengths, summed
+    nearest: _NearestPoint
+
+    @classmethod
+    def of(cls, hmap: HallwayMap, moves: Moves, segments: Sequence[Segment]) -> _Lattice:
+        space = StateSpace.of(hmap, moves)
+        cells = (len(segments) + 1) * (space.n_states + len(hmap))
+        if cells > MAX_CELLS:
+            raise SnapError(
+                f"excursions: {len(segments)} segments on a map of {space.n_states} "
+                f"arrival states need {cells:,} search cells, more than {MAX_CELLS:,}; "
+                "split the log"
+            )
+        length = np.array([abs(s.length_m) for s in segments], dtype=np.float64)
+        course = np.cumsum([s.turn_rad for s in segments], dtype=np.float64)
+        step = length[:, None] * np.column_stack([np.cos(course), np.sin(course)])
+        head = np.column_stack([hmap.hallways[:, 1], hmap.hallways[:, 0]]).ravel()
+        return cls(
+            hmap,
+            moves,
+            space,
+            tuple(segments),
+            head.astype(np.int64),
+            state_headings(hmap),
+            course,
+            np.vstack([np.zeros((1, 2)), np.cumsum(step, axis=0)]),
+            np.r_[0.0, np.cumsum(length)],
+            _NearestPoint.of(hmap.xy_m),
+        )
+
+    def solve(self, start: Start, tuning: _Tuning, *, open_end: bool) -> SnapResult:
+        """The best path from ``start``: the device leaves the map point nearest it."""
+        rows = _Rows.empty(len(self.segments), self.space.n_states, len(self.hmap))
+        origin = int(self.nearest(start.xy_m[None])[0][0])
+        rows.cost[0, self.space.n_states + origin] = 0.0
+        rows.heading[0, origin] = start.heading_rad
+        for k in range(len(self.segments)):
+            self._runs(rows, k)
+            self._excursions(rows, k, tuning)
+        n_seg = len(self.segments)
+        at_point = np.r_[self.state_node, np.arange(len(self.hmap))]
+        final = rows.cost[-1] + end_costs(self.hmap, at_point, open_end=open_end)
+        code = int(np.argmin(final))
+        score = float(final[code])
+        tail = self._tail(rows, tuning)
+        if not np.isfinite(min(score, tail[0])):
+            raise SnapError("no walk of the map fits these segments from the given start")
+        if tail[0] < score:  # the log ends off the map
+            score, j, left = tail
+            spent = score - float(rows.cost[j, left])
+            last = self._excursion(j, n_seg, self._node_of(left), None, spent)
+            pieces = [*self._trace(rows, j, left), last]
+        else:
+            pieces = self._trace(rows, n_seg, code)
+        begin = Start(origin, start.heading_rad, self.hmap.xy_m[origin])
+        return SnapResult(
+            "global",
+            "excursions",
+            begin,
+            tuple(_renumbered(p, i) for i, p in enumerate(pieces)),
+            score,
+        )
+
+    def _tail(self, rows: _Rows, tuning: _Tuning) -> tuple[float, int, int]:
+        """The best way to end the log off the map: its cost, the row and state it left.
+
+        An excursion over the last segments that does not come back pays for leaving and
+        for its travel, not for a landing.
+        """
+        n_seg, best = len(self.segments), (np.inf, 0, 0)
+        for j in range(max(0, n_seg - tuning.span), n_seg):
+            prev = rows.cost[j]
+            left = int(np.argmin(prev))
+            travel = self.travel[n_seg] - self.travel[j]
+            value = float(prev[left]) + tuning.cost + tuning.cost_per_m * travel
+            if value < best[0]:
+                best = (value, j, left)
+        return best
+
+    def _runs(self, rows: _Rows, k: int) -> None:
+        """Row ``k + 1``'s arrival states: segment ``k`` as a run, from any state."""
+        sp, mv, seg, ns = self.space, self.moves, self.segments[k], self.space.n_states
+        dm, dr, prev = abs(seg.length_m), seg.turn_rad, rows.cost[k]
+        total = prev[sp.src] + chord_cost(dm, dr, sp.kind_hm_m, sp.kind_hr_rad)[sp.kind]
+        live = np.flatnonzero(np.isfinite(total))
+        at = np.flatnonzero(np.isfinite(prev[ns:]))
+        counts = mv.offsets[at + 1] - mv.offsets[at]
+        move = concat_ranges(mv.offsets[at], counts)
+        node = np.repeat(at, counts)
+        hr = wrap_angle(mv.heading_out_rad[move] - rows.heading[k, node])
+        from_point = prev[ns + node] + chord_cost(dm, dr, mv.length_m[move], hr)
+        dest = np.r_[sp.dest[live], sp.arrive[move]]
+        value = np.r_[total[live], from_point]
+        kind = np.r_[np.zeros(live.size, np.int8), np.ones(move.size, np.int8)]
+        a, b = np.r_[live, node], np.r_[np.full(live.size, -1), move]
+        first = _first_per(dest, (b, a, kind, value))
+        rows.keep(k + 1, dest[first], value[first], kind[first], a[first], b[first])
+
+    def _excursions(self, rows: _Rows, k: int, tuning: _Tuning) -> None:
+        """Row ``k + 1``'s points: an excursion over segments ``j..k``, from any state."""
+        first_row = max(0, k + 1 - tuning.span)
+        parts = [self._leaving(rows, j, k, tuning) for j in range(first_row, k + 1)]
+        land, value, j, code, heading = (np.concatenate(p) for p in zip(*parts, strict=True))
+        first = _first_per(land, (code, j, value))
+        at = self.space.n_states + land[first]
+        better = value[first] < rows.cost[k + 1, at]
+        first, at = first[better], at[better]
+        rows.keep(k + 1, at, value[first], np.full(first.size, 2, np.int8), j[first], code[first])
+        rows.heading[k + 1, land[first]] = heading[first]
+
+    def _leaving(
+        self, rows: _Rows, j: int, k: int, tuning: _Tuning
+    ) -> tuple[IntArray, FloatArray, IntArray, IntArray, FloatArray]:
+        """Excursions over segments ``j..k`` from every live state of row ``j``.
+
+        Where each lands, at what total cost, ``j``, the state it left, and the heading it
+        lands with.
+        """
+        ns, prev = self.space.n_states, rows.cost[j]
+        code = np.flatnonzero(np.isfinite(prev))
+        on_point = code >= ns
+        state = np.minimum(code, ns - 1)
+        node = np.where(on_point, code - ns, self.state_node[state])
+        heading = np.where(
+            on_point, rows.heading[j, np.maximum(code - ns, 0)], self.state_heading[state]
+        )
+        turn = heading - (self.course[j - 1] if j > 0 else 0.0)
+        dx, dy = self.vertex[k + 1] - self.vertex[j]
+        c, s = np.cos(turn), np.sin(turn)
+        end = self.hmap.xy_m[node] + np.column_stack([c * dx - s * dy, s * dx + c * dy])
+        land, miss = self.nearest(end)
+        travel = self.travel[k + 1] - self.travel[j]
+        sigma = tuning.sigma_m + tuning.sigma_per_m * travel
+        value = prev[code] + tuning.cost + tuning.cost_per_m * travel + 0.5 * (miss / sigma) ** 2
+        return land, value, np.full(code.size, j), code, turn + self.course[k]
+
+    def _trace(self, rows: _Rows, k: int, code: int) -> list[SnappedSegment]:
+        """The pieces of the path that ends in state ``code`` of row ``k``, in order."""
+        ns, pieces = self.space.n_states, []
+        while k > 0:
+            kind, a, b = (int(x[k, code]) for x in (rows.back_kind, rows.back_a, rows.back_b))
+            if kind == 2:
+                spent = float(rows.cost[k, code] - rows.cost[a, b])
+                pieces.append(self._excursion(a, k, self._node_of(b), code - ns, spent))
+                code, k = b, a
+                continue
+            if kind == 0:
+                move, hr = int(self.space.move[a]), float(self.space.hr_rad[a])
+                before = int(self.space.src[a])
+            else:
+                move, before = b, ns + a
+                hr = float(wrap_angle(self.moves.heading_out_rad[b] - rows.heading[k - 1, a]))
+            spent = float(rows.cost[k, code] - rows.cost[k - 1, before])
+            pieces.append(self._run(self.segments[k - 1], move, hr, spent))
+            code, k = before, k - 1
+        return pieces[::-1]
+
+    def _node_of(self, code: int) -> int:
+        ns = self.space.n_states
+        return code - ns if code >= ns else int(self.state_node[code])
+
+    def _run(self, seg: Segment, move: int, hr: float, spent: float) -> SnappedSegment:
+        mv = self.moves
+        return SnappedSegment(
+            seg,
+            move,
+            mv.nodes[move],
+            self.hmap.xy_m[mv.start[move]],
+            float(mv.length_m[move]),
+            hr,
+            spent,
+            abs(seg.length_m),
+            seg.turn_rad,
+        )
+
+    def _excursion(
+        self, j: int, k: int, left: int, landed: int | None, spent: float
+    ) -> SnappedSegment:
+        """Segments ``j..k-1`` off the map, from point ``left`` to ``landed`` (or to the end)."""
+        first, last = self.segments[j], self.segments[k - 1]
+        travel = float(self.travel[k] - self.travel[j])
+        seg = Segment(
+            j, travel, first.turn_rad, first.i_start, last.i_end, first.t_start, last.t_end
+        )
+        xy = self.hmap.xy_m
+        nodes = (left,) if landed is None else (left, landed)
+        return SnappedSegment(
+            seg,
+            -1,
+            nodes,
+            xy[left],
+            float(np.hypot(*(xy[nodes[-1]] - xy[left]))),
+            float("nan"),
+            spent,
+            travel,
+            first.turn_rad,
+            off_map=True,
+        )
+
+
+def _renumbered(piece: SnappedSegment, index: int) -> SnappedSegment:
+    return dataclasses.replace(piece, segment=dataclasses.replace(piece.segment, index=index))
+
+
+def _first_per(group: IntArray, keys: tuple[NDArray[np.generic], ...]) -> IntArray:
+    """For each value of ``group``, the entry that sorts first by ``keys`` (last key first)."""
+    if not group.size:
+        return np.zeros(0, dtype=np.int64)
+    order = np.lexsort((*keys, group))
+    return np.asarray(order[np.r_[True, group[order][1:] != group[order][:-1]]], dtype=np.int64)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Rows:
+    """The search's table: the best cost of every state after each segment, and how.
+
+    Columns ``0..states-1`` are arrival states, the rest map points (the device there
+    after an excursion, or at the start, with ``heading``).  ``back_kind`` is 0 for a
+    run from an arrival state (``back_a``: the transition), 1 for a run from a point
+    (``back_a``: the point, ``back_b``: the move), 2 for an excursion (``back_a``: the
+    row it left from, ``back_b``: the column).
+    """
+
+    cost: FloatArray
+    heading: FloatArray
+    back_kind: NDArray[np.int8]
+    back_a: NDArray[np.int32]
+    back_b: NDArray[np.int32]
+
+    @classmethod
+    def empty(cls, n_segments: int, n_states: int, n_points: int) -> _Rows:
+        shape = (n_segments + 1, n_states + n_points)
+        return cls(
+            np.full(shape, np.inf),
+            np.full((n_segments + 1, n_points), np.nan),
+            np.full(shape, -1, dtype=np.int8),
+            np.full(shape, -1, dtype=np.int32),
+            np.full(shape, -1, dtype=np.int32),
+        )
+
+    def keep(
+        self,
+        row: int,
+        at: IntArray,
+        value: FloatArray,
+        kind: NDArray[np.int8],
+        a: IntArray,
+        b: IntArray,
+    ) -> None:
+        self.cost[row, at] = value
+        self.back_kind[row, at] = kind
+        self.back_a[row, at] = a
+        self.back_b[row, at] = b
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _NearestPoint:
+    """The map point nearest any position, looked up in a raster of the map's area."""
+
+    low: FloatArray
+    cell_m: float
+    point: IntArray  # (nx, ny): the point nearest each cell
+    xy_m: FloatArray
+
+    @classmethod
+    def of(cls, xy_m: FloatArray) -> _NearestPoint:
+        low = xy_m.min(axis=0) - RASTER_MARGIN_M
+        size = xy_m.max(axis=0) + RASTER_MARGIN_M - low
+        cell = max(RASTER_CELL_M, float(np.sqrt(np.prod(size) / RASTER_CELLS)))
+        shape = np.maximum(np.ceil(size / cell).astype(np.int64), 1)
+        ij = np.minimum(((xy_m - low) / cell).astype(np.int64), shape - 1)
+        seed = np.full(tuple(shape), -1, dtype=np.int64)
+        seed[ij[:, 0], ij[:, 1]] = np.arange(len(xy_m))
+        near = ndimage.distance_transform_edt(
+            seed < 0, return_distances=False, return_indices=True
+        )
+        return cls(low, cell, seed[near[0], near[1]], xy_m)
+
+    def __call__(self, xy: FloatArray) -> tuple[IntArray, FloatArray]:
+        """The point nearest each of ``xy`` (to within a cell), and its distance."""
+        shape = np.array(self.point.shape)
+        ij = np.clip(np.floor((xy - self.low) / self.cell_m).astype(np.int64), 0, shape - 1)
+        point = self.point[ij[:, 0], ij[:, 1]]
+        return point, np.hypot(*(self.xy_m[point] - xy).T)

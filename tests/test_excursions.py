@@ -1,0 +1,271 @@
+"""Global search with excursions off the map (rooms), and placing their samples."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from conftest import legs_odometry, toy_map
+from hallsnap import (
+    HallwayMap,
+    Odometry,
+    OdometryNoise,
+    SnapError,
+    snap,
+    snap_odometry,
+    start_at_node,
+    walk_odometry,
+)
+from hallsnap.chords import segment_chords
+from hallsnap.cli import main
+from hallsnap.excursion_path import place_excursions
+from hallsnap.geometry import nearest_on_segments
+from hallsnap.io import write_map_json, write_odometry_csv
+from hallsnap.search import excursions
+from hallsnap.search.excursions import chord_cost, snap_excursions
+from hallsnap.turnarounds import waypoints
+
+Q = np.pi / 2
+# a 30 m corridor A-B, with a hallway north from C at 20 m
+CORRIDOR = HallwayMap.from_records(
+    [("A", 0, 0), ("C", 20, 0), ("B", 30, 0), ("N", 20, 12)],
+    [("A", "C"), ("C", "B"), ("C", "N")],
+    name="corridor",
+)
+
+
+def _room_visit() -> Odometry:
+    """8 m east, 5 m into a room on the right and 3 m about in it, back out, on to C, north."""
+    return legs_odometry(
+        (0.0, 8.0), (-Q, 5.0), (Q, 3.0), (np.pi, 3.0), (-Q, 5.0), (-Q, 12.0), (Q, 12.0)
+    )
+
+
+def _distance_to_map(hmap: HallwayMap, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    a, b = hmap.xy_m[hmap.hallways[:, 0]], hmap.xy_m[hmap.hallways[:, 1]]
+    d, _ = nearest_on_segments(np.column_stack([x, y])[:, None, :], a, b)
+    return np.asarray(d.min(axis=1))
+
+
+def test_a_room_visit_is_one_excursion_and_the_rest_is_on_the_map() -> None:
+    odo = _room_visit()
+    run = snap_odometry(CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True)
+    away = [s for s in run.result.segments if s.off_map]
+    assert len(away) == 1
+    ids = run.hmap.ids
+    assert (ids[away[0].nodes[0]], ids[away[0].nodes[-1]]) == ("A~C@8", "A~C@8")
+    assert away[0].dm_m == pytest.approx(16.0, abs=0.5)
+    assert [ids[i] for i in waypoints(run.hmap, run.result.intersections)] == ["A", "C", "N"]
+    off = _distance_to_map(run.hmap, run.path.x, run.path.y)
+    inside = np.zeros(len(odo), dtype=bool)
+    inside[away[0].segment.i_start : away[0].segment.i_end] = True
+    assert off[~inside].max() < 1e-6  # on the hallways outside the excursion
+    assert off[inside].max() == pytest.approx(5.0, abs=0.3)  # 5 m into the room
+    assert run.path.y[inside].min() == pytest.approx(-5.0, abs=0.3)  # on the right
+
+
+def test_without_rooms_there_are_no_excursions(rng: np.random.Generator) -> None:
+    hmap = toy_map("grid")
+    walk = ["00", "01", "11", "10", "20", "21", "22", "12"]
+    noise = OdometryNoise(motion_scale=1.04, motion_noise=0.01, rotation_noise_rad=0.002)
+    odo = walk_odometry(hmap, walk, rng=rng, noise=noise, start_heading_rad=0.0)
+    run = snap_odometry(hmap, odo, start_at_node(hmap, "00", 0.0), excursions=True)
+    assert not any(s.off_map for s in run.result.segments)
+    assert [run.hmap.ids[i] for i in waypoints(run.hmap, run.result.intersections)] == walk
+
+
+def test_an_exit_through_another_door_lands_there() -> None:
+    # into a room on the left at 4 m, across it, out of a second door at 12 m, on east
+    odo = legs_odometry((0.0, 4.0), (Q, 4.0), (-Q, 8.0), (-Q, 4.0), (Q, 16.0))
+    start = start_at_node(CORRIDOR, "A", 0.0)
+    run = snap_odometry(CORRIDOR, odo, start, excursions=True, open_end=True)
+    (away,) = [s for s in run.result.segments if s.off_map]
+    xy = run.hmap.xy_m
+    assert xy[away.nodes[0]] == pytest.approx([4.0, 0.0])
+    assert xy[away.nodes[-1]] == pytest.approx([12.0, 0.0])
+    assert run.path.x[-1] == pytest.approx(28.0, abs=0.6)
+    # without open_end, stopping 2 m short of B costs more than 2 m of length error
+    closed = snap_odometry(CORRIDOR, odo, start, excursions=True)
+    assert closed.path.x[-1] == pytest.approx(30.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_priced_out_excursions_give_the_plain_global_search(seed: int) -> None:
+    hmap = toy_map("grid")
+    rng = np.random.default_rng(seed)
+    walk = ["00", "01", "02", "12", "11", "21", "22"]
+    noise = OdometryNoise(motion_scale=1.1, turn_scale_left=0.9, rotation_noise_rad=0.01)
+    odo = walk_odometry(hmap, walk, rng=rng, noise=noise, start_heading_rad=0.0)
+    segs = segment_chords(odo)
+    starts = start_at_node(hmap, "00", 0.0)
+    mine = snap_excursions(hmap, segs, starts, cost=1e12)
+    plain = snap(hmap, segs, starts, method="global", metric=chord_cost)
+    assert [s.nodes for s in mine.segments] == [s.nodes for s in plain.segments]
+    assert mine.score == pytest.approx(plain.score)
+
+
+def test_the_pieces_cover_the_log_and_cost_the_score() -> None:
+    odo = _room_visit()
+    fine = CORRIDOR.with_turnaround_points(spacing_m=1.0)
+    result = snap_excursions(fine, segment_chords(odo), start_at_node(fine, "A", 0.0))
+    pieces = result.segments
+    assert pieces[0].segment.i_start == 0
+    assert pieces[-1].segment.i_end == len(odo)
+    assert all(a.segment.i_end == b.segment.i_start for a, b in itertools.pairwise(pieces))
+    assert all(a.nodes[-1] == b.nodes[0] for a, b in itertools.pairwise(pieces))
+    assert [p.segment.index for p in pieces] == list(range(len(pieces)))
+    assert sum(p.cost for p in pieces) == pytest.approx(result.score)
+    away = [p for p in pieces if p.off_map]
+    assert np.isnan(away[0].motion_error)
+    assert np.isnan(away[0].rotation_error_rad)
+    assert away[0].cost >= excursions.EXCURSION_COST
+
+
+def test_excursion_samples_are_bent_to_land() -> None:
+    # the room's dead reckoning comes back 1 m short: the bend closes it
+    odo = legs_odometry((0.0, 8.0), (-Q, 5.0), (np.pi, 4.0), (-Q, 22.0))
+    fine = CORRIDOR.with_turnaround_points(spacing_m=1.0)
+    result = snap_excursions(fine, segment_chords(odo), start_at_node(fine, "A", 0.0))
+    path = place_excursions(fine, odo, result)
+    (away,) = [p for p in result.segments if p.off_map]
+    last = away.segment.i_end - 1
+    assert [path.x[last], path.y[last]] == pytest.approx(fine.xy_m[away.nodes[-1]])
+    assert np.all(np.isfinite(path.x))
+    assert np.all(np.isfinite(path.theta))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"cost": -1.0}, "cost: expected a finite value >= 0"),
+        ({"cost_per_m": np.nan}, "cost_per_m: expected a finite value >= 0"),
+        ({"landing_sigma_m": 0.0}, "landing_sigma_m: expected a positive distance"),
+        ({"max_segments": 0}, "max_segments: expected a whole number >= 1"),
+        ({"max_segments": 2.5}, "max_segments: expected a whole number >= 1"),
+    ],
+)
+def test_bad_tuning_is_refused(kwargs: dict[str, float], message: str) -> None:
+    segs = segment_chords(legs_odometry((0.0, 10.0)))
+    with pytest.raises(SnapError, match=message):
+        snap_excursions(CORRIDOR, segs, start_at_node(CORRIDOR, "A", 0.0), **kwargs)
+
+
+def test_a_log_too_long_for_the_table_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(excursions, "MAX_CELLS", 10)
+    segs = segment_chords(legs_odometry((0.0, 10.0), (Q, 5.0)))
+    with pytest.raises(SnapError, match="split the log"):
+        snap_excursions(CORRIDOR, segs, start_at_node(CORRIDOR, "A", 0.0))
+
+
+def test_excursions_need_a_known_start_and_global_search() -> None:
+    odo = _room_visit()
+    with pytest.raises(SnapError, match="excursions: expected a known start"):
+        snap_odometry(CORRIDOR, odo, None, excursions=True)
+    with pytest.raises(SnapError, match="expected method 'global'"):
+        snap_odometry(
+            CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True, method="beam"
+        )
+    with pytest.raises(SnapError, match="starts: snapping with excursions needs a known start"):
+        snap_excursions(CORRIDOR, segment_chords(odo), [])
+
+
+def test_an_excursion_after_a_turn_is_turned_with_the_device() -> None:
+    # along A-C, left up C-N; at 3 m a room on the right (east): 4 m in, 5 m north,
+    # out of another door at 8 m, and on to N
+    odo = legs_odometry((0.0, 20.0), (Q, 3.0), (-Q, 4.0), (Q, 5.0), (Q, 4.0), (-Q, 4.0))
+    run = snap_odometry(CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True)
+    (away,) = [s for s in run.result.segments if s.off_map]
+    xy = run.hmap.xy_m
+    assert xy[away.nodes[0]] == pytest.approx([20.0, 3.0])
+    assert xy[away.nodes[-1]] == pytest.approx([20.0, 8.0])
+    inside = slice(away.segment.i_start, away.segment.i_end)
+    assert run.path.x[inside].max() == pytest.approx(24.0, abs=0.2)  # east of C-N
+    assert [run.path.x[-1], run.path.y[-1]] == pytest.approx([20.0, 12.0], abs=0.2)
+
+
+# --------------------------------------------------------------------- command line
+
+
+@pytest.fixture
+def room_files(tmp_path: Path) -> tuple[Path, Path]:
+    write_map_json(tmp_path / "map.json", CORRIDOR)
+    write_odometry_csv(tmp_path / "odo.csv", _room_visit())
+    return tmp_path / "map.json", tmp_path / "odo.csv"
+
+
+def _strict_json(text: str) -> Any:
+    def refuse(word: str) -> None:
+        raise AssertionError(f"not JSON: {word}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_the_cli_reports_the_excursion(
+    room_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    argv = ["snap", *map(str, room_files), "--start", "A", "--heading", "0", "--excursions"]
+    assert main([*argv, "--out", str(out)]) == 0
+    summary = _strict_json((out / "summary.json").read_text())
+    assert summary["metric"] == "excursions"
+    assert summary["intersections"] == ["A", "C", "N"]
+    (away,) = summary["excursions"]
+    assert (away["from"], away["to"]) == ("A~C@8", "A~C@8")
+    assert away["travel_m"] == pytest.approx(16.0, abs=0.5)
+    assert away["t_start"] == pytest.approx(8.0, abs=0.3)
+    assert away["t_end"] == pytest.approx(24.5, abs=0.5)
+    (room,) = [s for s in summary["segments"] if s["off_map"]]
+    assert room["motion_error"] is None
+    assert room["rotation_error_rad"] is None
+    assert room["hR"] is None
+    assert "(1 excursion off the map)" in capsys.readouterr().out
+    assert (out / "report.png").stat().st_size > 0
+    # the corrections read back: the excursion has none
+    assert main(["noise", str(out)]) == 0
+    assert (out / "noise.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("more", "message"),
+    [
+        (["--alternatives", "3"], "--alternatives: not with --excursions"),
+        (["--calibrate"], "--calibrate: not with --excursions"),
+        (["--method", "greedy"], "expected method 'global'"),
+    ],
+)
+def test_what_excursions_cannot_do_is_one_line_and_exit_2(
+    room_files: tuple[Path, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    more: list[str],
+    message: str,
+) -> None:
+    argv = ["snap", *map(str, room_files), "--start", "A", "--excursions", *more]
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err
+    assert "\n" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_excursions_with_an_unknown_start_is_exit_2(
+    room_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["snap", *map(str, room_files), "--start", "auto", "--excursions"]
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    assert "excursions: expected a known start" in capsys.readouterr().err
+
+
+def test_a_log_that_ends_in_a_room_is_not_pulled_back_to_the_map() -> None:
+    odo = legs_odometry((0.0, 8.0), (-Q, 5.0), (Q, 3.0))  # into a room on the right, and stops
+    run = snap_odometry(CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True)
+    last = run.result.segments[-1]
+    assert last.off_map
+    assert len(last.nodes) == 1
+    assert run.hmap.ids[last.nodes[0]] == "A~C@8"
+    assert [run.path.x[-1], run.path.y[-1]] == pytest.approx([11.0, -5.0], abs=0.05)
