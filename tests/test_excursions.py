@@ -21,14 +21,16 @@ from hallsnap import (
     start_at_node,
     walk_odometry,
 )
+from hallsnap.calibrate import estimate_systematic
 from hallsnap.chords import segment_chords
 from hallsnap.cli import main
 from hallsnap.excursion_path import place_excursions
 from hallsnap.geometry import nearest_on_segments
 from hallsnap.io import write_map_json, write_odometry_csv
+from hallsnap.pipeline import route_ids
 from hallsnap.search import excursions
 from hallsnap.search.excursions import chord_cost, snap_excursions
-from hallsnap.turnarounds import waypoints
+from hallsnap.turnarounds import turnarounds, waypoints
 
 Q = np.pi / 2
 # a 30 m corridor A-B, with a hallway north from C at 20 m
@@ -236,6 +238,11 @@ def test_the_cli_reports_the_excursion(
         (["--alternatives", "3"], "--alternatives: not with --excursions"),
         (["--calibrate"], "--calibrate: not with --excursions"),
         (["--method", "greedy"], "expected method 'global'"),
+        (["--metric", "gaussian"], "--metric: not with --excursions"),
+        (["--min-turn", "30"], "--min-turn: not with --excursions"),
+        (["--min-length", "2"], "--min-length: not with --excursions"),
+        (["--window", "3"], "--window: not with --excursions"),
+        (["--beam-width", "9"], "--beam-width: not with --excursions"),
     ],
 )
 def test_what_excursions_cannot_do_is_one_line_and_exit_2(
@@ -269,3 +276,85 @@ def test_a_log_that_ends_in_a_room_is_not_pulled_back_to_the_map() -> None:
     assert len(last.nodes) == 1
     assert run.hmap.ids[last.nodes[0]] == "A~C@8"
     assert [run.path.x[-1], run.path.y[-1]] == pytest.approx([11.0, -5.0], abs=0.05)
+
+
+def test_a_log_all_in_a_room_is_one_excursion() -> None:
+    odo = legs_odometry((-Q, 5.0), (Q, 3.0))  # from A straight off the map, and stops
+    run = snap_odometry(CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True)
+    (only,) = run.result.segments
+    assert only.off_map
+    assert only.nodes == (CORRIDOR.index_of("A"),)
+    assert [run.path.x[-1], run.path.y[-1]] == pytest.approx([3.0, -5.0], abs=0.05)
+    assert np.all(run.path.off_map)
+
+
+def test_a_path_that_stops_mid_hallway_carries_its_stop_prior() -> None:
+    odo = legs_odometry((0.0, 8.0), (-Q, 5.0), (np.pi, 5.0), (-Q, 6.0))  # stops at 14 m
+    fine = CORRIDOR.with_turnaround_points(spacing_m=1.0)
+    result = snap_excursions(fine, segment_chords(odo), start_at_node(fine, "A", 0.0))
+    assert fine.turnaround[result.segments[-1].nodes[-1]]
+    assert sum(p.cost for p in result.segments) == pytest.approx(result.score)
+
+
+def test_landing_elsewhere_is_no_turnaround() -> None:
+    # into a room at 8 m and out of it at 7 m, then on east to C and north
+    odo = legs_odometry((0.0, 8.0), (-Q, 4.0), (-Q, 1.0), (-Q, 4.0), (-Q, 13.0), (Q, 12.0))
+    run = snap_odometry(CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True)
+    (away,) = [s for s in run.result.segments if s.off_map]
+    assert run.hmap.xy_m[away.nodes[-1]] == pytest.approx([7.0, 0.0])
+    assert turnarounds(run) == ()
+    assert route_ids(run) == ["A", "C", "N"]
+
+
+def test_standing_still_in_a_room_stays_put() -> None:
+    # 5 m into a room, 30 s still, back 4 m: the 1 m miss is made up while moving
+    still = legs_odometry((0.0, 8.0), (-Q, 5.0))
+    rest = legs_odometry((np.pi, 4.0), (-Q, 22.0))
+    dm = np.r_[still.dm, np.zeros(300), rest.dm[1:]]
+    dr = np.r_[still.dr, np.zeros(300), rest.dr[1:]]
+    odo = Odometry(np.arange(dm.size) / 10.0, dm, dr)
+    run = snap_odometry(CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True)
+    stopped = slice(still.t.size, still.t.size + 300)
+    assert np.ptp(run.path.y[stopped]) < 1e-9
+    assert run.path.y[stopped][0] == pytest.approx(-5.0 + 5.0 / 9.0, abs=0.05)
+
+
+def test_calibration_skips_excursions() -> None:
+    run = snap_odometry(
+        CORRIDOR, _room_visit(), start_at_node(CORRIDOR, "A", 0.0), excursions=True
+    )
+    found = estimate_systematic(run)
+    assert found.motion_scale.value == pytest.approx(1.0, abs=0.02)
+
+
+def test_readings_in_a_room_are_on_no_hallway(
+    room_files: tuple[Path, Path], tmp_path: Path
+) -> None:
+    readings = tmp_path / "r.csv"
+    readings.write_text("t,temp\n4,20\n15,21.5\n40,19\n")
+    out = tmp_path / "out"
+    argv = ["snap", *map(str, room_files), "--start", "A", "--heading", "0", "--excursions"]
+    assert main([*argv, "--readings", str(readings), "--no-plot", "--out", str(out)]) == 0
+    rows = [line.split(",") for line in (out / "readings.csv").read_text().splitlines()]
+    header = rows[0]
+    room = dict(zip(header, rows[2], strict=True))
+    assert room["status"] == "excursion"
+    assert room["hallway"] == ""
+    assert room["offset_m"] == ""
+    assert float(room["y"]) < -1.0  # in the room, south of the corridor
+    assert [dict(zip(header, r, strict=True))["status"] for r in rows[1:]] == [
+        "ok",
+        "excursion",
+        "ok",
+    ]
+    geo = _strict_json((out / "path.geojson").read_text())
+    (trip,) = [f for f in geo["features"] if f["properties"]["kind"] == "excursion"]
+    assert trip["properties"]["from"] == "A~C@8"
+    assert min(y for _, y in trip["geometry"]["coordinates"]) == pytest.approx(-5.0, abs=0.3)
+    # read back, the path knows its excursion: hallsnap locate agrees
+    again = tmp_path / "again"
+    argv = ["locate", str(out / "path.csv"), str(readings), "--map", str(room_files[0])]
+    assert main([*argv, "--out", str(again)]) == 0
+    assert (again / "readings.csv").read_text() == (out / "readings.csv").read_text()
+    placed = _strict_json((out / "readings.geojson").read_text())
+    assert len(placed["features"]) == 3

@@ -191,9 +191,9 @@ def estimate_systematic(match: PathMatch) -> Calibration:
 
 
 def _usable(match: PathMatch) -> NDArray[np.bool_]:
-    """Segments fit to estimate from: not doubtful, not an open end."""
+    """Segments fit to estimate from: not doubtful, not an open end, not off the map."""
     segs = match.result.segments
-    ok = np.array([not s.open_end for s in segs])
+    ok = np.array([not (s.open_end or s.off_map) for s in segs])
     for d in noise_of(match.result).doubtful:
         ok[d.segment] = False
     return ok

@@ -8,7 +8,9 @@ offset along it from the hallway's first end (as the map lists it).
 
 Readings outside the path's time span get no position (status ``before_path`` or
 ``after_path``), nor do readings between two samples of which one has no position (status
-``off_map``, for a path that leaves the map); nothing is extrapolated.
+``off_map``, for a path that leaves the map); nothing is extrapolated.  A reading next to
+a sample on an excursion off the map (:attr:`SnappedPath.off_map`, a room) is placed on
+the straight line between the samples around it, on no hallway (status ``excursion``).
 
 Examples
 --------
@@ -53,6 +55,7 @@ class ReadingStatus(str, Enum):
     BEFORE_PATH = "before_path"
     AFTER_PATH = "after_path"
     OFF_MAP = "off_map"
+    EXCURSION = "excursion"
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -64,9 +67,9 @@ class Located:
     x, y : ndarray, shape (k,)
         Position in the map frame (m); NaN where the reading has none.
     hallway : ndarray of int, shape (k,)
-        Row of ``hmap.hallways`` the reading lies on; -1 where it has no position.
+        Row of ``hmap.hallways`` the reading lies on; -1 where it is on none.
     offset_m : ndarray, shape (k,)
-        Distance along that hallway from its first intersection; NaN without a position.
+        Distance along that hallway from its first intersection; NaN where on none.
     status : ndarray of str, shape (k,)
         A :class:`ReadingStatus` value per reading.
     """
@@ -82,8 +85,13 @@ class Located:
 
     @property
     def ok(self) -> NDArray[np.bool_]:
-        """Which readings have a position."""
+        """Which readings have a position on a hallway."""
         return np.asarray(self.status == ReadingStatus.OK.value)
+
+    @property
+    def placed(self) -> NDArray[np.bool_]:
+        """Which readings have a position: on a hallway, or on an excursion off the map."""
+        return np.asarray(np.isfinite(self.x))
 
 
 def locate_readings(hmap: HallwayMap, path: SnappedPath, t: ArrayLike) -> Located:
@@ -122,6 +130,11 @@ def locate_readings(hmap: HallwayMap, path: SnappedPath, t: ArrayLike) -> Locate
     _off_the_polyline(hmap, path, times, ok, (x, y, hallway))
     start = hmap.xy_m[hmap.hallways[np.maximum(hallway, 0), 0]]
     offset = np.where(ok, np.hypot(x - start[:, 0], y - start[:, 1]), np.nan)
+    away = status == ReadingStatus.EXCURSION.value
+    x[away], y[away] = (
+        np.interp(times[away], path.t, path.x),
+        np.interp(times[away], path.t, path.y),
+    )
     return Located(x, y, hallway, offset, status)
 
 
@@ -174,6 +187,12 @@ def _status(path: SnappedPath, times: FloatArray) -> NDArray[np.str_]:
     status = np.full(times.size, ReadingStatus.OK.value, dtype="<U11")
     status[times < path.t[0]] = ReadingStatus.BEFORE_PATH.value
     status[times > path.t[-1]] = ReadingStatus.AFTER_PATH.value
+    if path.off_map.any():
+        inside = (times >= path.t[0]) & (times <= path.t[-1])
+        after = np.clip(np.searchsorted(path.t, times, side="left"), 0, path.t.size - 1)
+        before = np.clip(np.searchsorted(path.t, times, side="right") - 1, 0, path.t.size - 1)
+        away = inside & (path.off_map[after] | path.off_map[before])
+        status[away] = ReadingStatus.EXCURSION.value
     missing = ~np.isfinite(path.x) | ~np.isfinite(path.y)
     if missing.any():
         inside = (times >= path.t[0]) & (times <= path.t[-1])

@@ -15,6 +15,7 @@ placement is a single vectorised interpolation over the whole log.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ from hallsnap.search.result import SnapResult
 from hallsnap.segment_frame import segment_frame
 from hallsnap.side_trips import side_trip_poses
 
-__all__ = ["SnappedPath", "place_samples"]
+__all__ = ["SnappedPath", "place_samples", "run_polyline"]
 
 FloatArray = NDArray[np.float64]
 
@@ -44,6 +45,9 @@ class SnappedPath:
         The polyline the path follows (start, every intersection passed, end).
     vertices_t : ndarray, shape (k,)
         Time of the first sample at each vertex.
+    off_map : ndarray of bool, shape (n,)
+        The samples on an excursion off the map (:mod:`hallsnap.search.excursions`): on
+        no hallway, and not on the polyline.  All false by default (or if empty).
     """
 
     t: FloatArray
@@ -52,12 +56,20 @@ class SnappedPath:
     theta: FloatArray
     vertices_xy_m: FloatArray
     vertices_t: FloatArray
+    off_map: NDArray[np.bool_] = dataclasses.field(default_factory=lambda: np.zeros(0, bool))
 
     def __post_init__(self) -> None:
         for name in ("t", "x", "y", "theta", "vertices_xy_m", "vertices_t"):
             view = np.asarray(getattr(self, name), dtype=np.float64).view()
             view.setflags(write=False)  # read-only here; the caller's array is untouched
             object.__setattr__(self, name, view)
+        off = np.array(self.off_map, dtype=bool).reshape(-1)
+        if off.size == 0:
+            off = np.zeros(self.t.size, dtype=bool)
+        if off.shape != self.t.shape:
+            raise ValueError(f"off_map: expected {self.t.size} flags, got {off.size}")
+        off.setflags(write=False)
+        object.__setattr__(self, "off_map", off)
 
     def __len__(self) -> int:
         return int(self.t.size)
@@ -114,7 +126,7 @@ def place_samples(
     """
     if not side_trip_m > 0:
         raise SnapError(f"side_trip_m: expected a positive distance, got {side_trip_m}")
-    vx, vy, v_arc, seg_vertex = _polyline(hmap, result)
+    vx, vy, v_arc, seg_vertex = run_polyline(hmap, result)
     seg_arc = v_arc[seg_vertex]
     frame = segment_frame(hmap, odometry, result, open_end=open_end)
     counts = np.bincount(frame.segment, minlength=len(result.segments))
@@ -143,7 +155,7 @@ def place_samples(
     return SnappedPath(odometry.t, x, y, theta, np.column_stack([vx, vy]), vt)
 
 
-def _polyline(
+def run_polyline(
     hmap: HallwayMap, result: SnapResult
 ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.int64]]:
     """Vertices of all runs joined, their arc lengths, and where each segment's run starts.

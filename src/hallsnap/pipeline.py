@@ -39,7 +39,7 @@ from hallsnap.path import SnappedPath, place_samples
 from hallsnap.search import Method, Metric, Ranked, SnapResult, Start, alternatives, snap
 from hallsnap.search.excursions import snap_excursions
 from hallsnap.segment import Segment, segment_turns
-from hallsnap.turnarounds import anchor_starts, waypoints
+from hallsnap.turnarounds import anchor_starts, route_of, waypoints
 
 __all__ = [
     "EXCURSION_SPACING_M",
@@ -131,7 +131,7 @@ def snap_odometry(
     (default ``EXCURSION_SPACING_M``, 1 m), where an excursion can land and the device
     can turn back.  Its samples are placed by :func:`hallsnap.place_excursions`.  It is
     what real robot logs need (``benchmarks/README.md``: on the intel and fr079 logs,
-    within 2 m 31 -> 53 % and 13 -> 25 %), and it is off by default because it needs a
+    within 2 m 31 -> 53 % and 13 -> 31 %), and it is off by default because it needs a
     known start, has only global search, and keeps a table of segments times states
     (:data:`hallsnap.search.excursions.MAX_CELLS`).  ``window_s``, ``min_turn_rad``,
     ``min_length_m``, ``settle_m`` and ``metric`` do not apply; ``open_end`` lifts the
@@ -321,4 +321,4 @@ def route_ids(match: PathMatch) -> list[str]:
     >>> route_ids(snap_odometry(hmap, odo, start_at_pose(hmap, 0.5, 0.0, 0.0)))
     ['A', 'B', 'C']
     """
-    return [match.hmap.ids[i] for i in waypoints(match.hmap, match.result.intersections)]
+    return [match.hmap.ids[i] for i in route_of(match.hmap, match.result)]

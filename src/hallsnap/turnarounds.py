@@ -11,19 +11,26 @@ intersections (:func:`waypoints`), and where it turned back between them
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hallsnap.map import HallwayMap
-from hallsnap.search import Start
+from hallsnap.search import SnapResult, Start
 
 if TYPE_CHECKING:
     from hallsnap.pipeline import PathMatch
 
-__all__ = ["Turnaround", "anchor_starts", "turnarounds", "waypoints"]
+__all__ = [
+    "Turnaround",
+    "anchor_starts",
+    "excursion_jumps",
+    "route_of",
+    "turnarounds",
+    "waypoints",
+]
 
 ON_LINE_M = 1e-6  # how far off a hallway's line its pieces' ends may be (rounding)
 
@@ -100,7 +107,9 @@ def _anchor(hmap: HallwayMap, start: Start) -> Start:
     return Start(behind, start.heading_rad, start.xy_m, ahead, offset)
 
 
-def waypoints(hmap: HallwayMap, nodes: Sequence[int]) -> tuple[int, ...]:
+def waypoints(
+    hmap: HallwayMap, nodes: Sequence[int], *, jumps: Collection[int] = ()
+) -> tuple[int, ...]:
     """The intersections of a path, as a building has them.
 
     ``nodes`` are the points of ``hmap`` a path reached or passed, in order (a
@@ -110,7 +119,8 @@ def waypoints(hmap: HallwayMap, nodes: Sequence[int]) -> tuple[int, ...]:
     starts is replaced by the intersection behind it on its hallway, as for a start pose.
     A turnaround point where the path turns back stays.  A point repeated (an excursion
     off the map that came back where it left, :mod:`hallsnap.search.excursions`) is
-    listed once.
+    listed once; ``jumps`` are the places in ``nodes`` reached by an excursion from the
+    one before (:func:`excursion_jumps`), and the path does not turn back across one.
 
     Examples
     --------
@@ -122,10 +132,11 @@ def waypoints(hmap: HallwayMap, nodes: Sequence[int]) -> tuple[int, ...]:
     ['A', 'A~B@6', 'A']
     """
     flags = hmap.turnaround
-    nodes = [nodes[k] for k in _distinct(nodes)]
+    kept = _distinct(nodes)
+    nodes = [nodes[k] for k in kept]
     if not flags.any():
         return tuple(nodes)
-    back = np.asarray(_reversals(nodes), dtype=np.bool_)
+    back = np.asarray(_reversals(nodes, _kept_jumps(kept, jumps)), dtype=np.bool_)
     out = [n for n, keep in zip(nodes, ~flags[list(nodes)] | back, strict=True) if keep]
     if flags[nodes[0]]:
         out.insert(0, _far_end(hmap, nodes[0], nodes[1]))
@@ -150,7 +161,8 @@ def turnarounds(match: PathMatch) -> tuple[Turnaround, ...]:
     hmap, every = match.hmap, match.result.intersections
     kept = _distinct(every)
     nodes = [every[k] for k in kept]
-    found = np.flatnonzero(np.asarray(_reversals(nodes), dtype=np.bool_))
+    jumps = _kept_jumps(kept, excursion_jumps(match.result))
+    found = np.flatnonzero(np.asarray(_reversals(nodes, jumps), dtype=np.bool_))
     found = found[hmap.turnaround[np.asarray(nodes)[found]]]
     out = []
     for k in found.tolist():
@@ -174,9 +186,36 @@ def _distinct(nodes: Sequence[int]) -> list[int]:
     return [k for k in range(len(nodes)) if k == 0 or nodes[k] != nodes[k - 1]]
 
 
-def _reversals(nodes: Sequence[int]) -> list[bool]:
-    """Whether the path turns straight back at each of ``nodes`` (never at its ends)."""
-    inner = [a == b for a, b in zip(nodes[:-2], nodes[2:], strict=True)]
+def route_of(hmap: HallwayMap, result: SnapResult) -> tuple[int, ...]:
+    """The :func:`waypoints` of a result: its intersections, excursions taken into account."""
+    return waypoints(hmap, result.intersections, jumps=excursion_jumps(result))
+
+
+def excursion_jumps(result: SnapResult) -> tuple[int, ...]:
+    """The places in ``result.intersections`` that an excursion off the map landed on."""
+    at, out = 0, []
+    for s in result.segments:
+        at += len(s.nodes) - 1
+        if s.off_map and len(s.nodes) > 1:
+            out.append(at)
+    return tuple(out)
+
+
+def _kept_jumps(kept: Sequence[int], jumps: Collection[int]) -> set[int]:
+    """``jumps`` as places among the ``kept`` nodes (a jump to the same point is none)."""
+    where = {k: i for i, k in enumerate(kept)}
+    return {where[j] for j in jumps if j in where}
+
+
+def _reversals(nodes: Sequence[int], jumps: Collection[int] = ()) -> list[bool]:
+    """Whether the path turns straight back at each of ``nodes`` (never at its ends).
+
+    Not where it arrived, or leaves, by an excursion (a place in ``jumps``).
+    """
+    inner = [
+        a == b and k not in jumps and k + 1 not in jumps
+        for k, (a, b) in enumerate(zip(nodes[:-2], nodes[2:], strict=True), start=1)
+    ]
     return [False, *inner, False] if len(nodes) > 1 else [False]
 
 

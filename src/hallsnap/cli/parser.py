@@ -27,6 +27,9 @@ from hallsnap.search import (
 )
 from hallsnap.study import Level
 
+BEAM_WIDTH = 5  # --beam-width's default
+WINDOW_S = 1.5  # --window's default
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -265,7 +268,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--beam-width",
         type=_at_least_one,
-        default=5,
+        default=BEAM_WIDTH,
         metavar="K",
         help="partial paths kept by --method beam (default 5)",
     )
@@ -293,7 +296,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--window",
         type=_positive,
-        default=1.5,
+        default=WINDOW_S,
         metavar="S",
         help="turn detection window in seconds (default 1.5)",
     )

@@ -22,7 +22,7 @@ from hallsnap.cli.common import (
     _plots_available,
     _wrote,
 )
-from hallsnap.cli.parser import _parser
+from hallsnap.cli.parser import BEAM_WIDTH, WINDOW_S, _parser
 from hallsnap.errors import HallsnapError
 from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
@@ -123,9 +123,8 @@ class _SnapRun:
 
 def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
-    if args.excursions and (args.alternatives or getattr(args, "calibrate", False)):
-        option = "--alternatives" if args.alternatives else "--calibrate"
-        raise HallsnapError(f"{option}: not with --excursions (one path, from chords)")
+    if args.excursions:
+        _check_excursion_options(args)
     hmap = _load_map(args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
@@ -158,6 +157,26 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
                 files, hmap, match.path, readings, value=args.value, units=args.units
             )
     return _SnapRun(hmap, match, calibrated, found, files)
+
+
+def _check_excursion_options(args: argparse.Namespace) -> None:
+    """Refuse the options that ``--excursions`` has no use for, rather than ignore them.
+
+    It cuts the log into chords (no turn window or thresholds) and snaps them by its own
+    global search and cost, to one path.
+    """
+    given = {
+        "--alternatives": bool(args.alternatives),
+        "--calibrate": bool(getattr(args, "calibrate", False)),
+        "--metric": args.metric is not None,
+        "--min-turn": args.min_turn is not None,
+        "--min-length": args.min_length is not None,
+        "--window": args.window != WINDOW_S,
+        "--beam-width": args.beam_width != BEAM_WIDTH,
+    }
+    for option, used in given.items():
+        if used:
+            raise HallsnapError(f"{option}: not with --excursions (one path, from chords)")
 
 
 def _print_snap(done: _SnapRun, units: str | None) -> None:

@@ -5,9 +5,10 @@ clock); every other column is carried through untouched.  ``readings.csv`` is th
 row for row with every field's text unchanged (quoted only where CSV needs it), with the
 located columns appended: ``x``, ``y`` (m, map
 frame), ``hallway`` (``FROM-TO`` ids; the offset is measured from ``FROM``), ``offset_m``
-and ``status`` (``ok``, ``before_path``, ``after_path`` or ``off_map``; the position columns
-are empty unless ``ok``).  A located column whose name the input already uses gets the
-suffix ``_located``.  ``readings.geojson`` has one Point per located reading, with every
+and ``status`` (``ok``, ``before_path``, ``after_path``, ``off_map`` or ``excursion``; the
+position columns are empty unless ``ok``, but for ``x`` and ``y`` of a reading taken on an
+excursion off the map).  A located column whose name the input already uses gets the
+suffix ``_located``.  ``readings.geojson`` has one Point per reading with a position, with every
 input column as a property, typed (integers, numbers, or strings; empty is null).
 
 Examples
@@ -270,11 +271,12 @@ def readings_geojson_lines(
     Every property is encoded once per column and the features are assembled as text,
     which is many times faster than building a dict per reading.
     """
-    rows = np.flatnonzero(located.ok)
+    rows = np.flatnonzero(located.placed)
     keys = [json.dumps(k) for k in (*readings.header, *_located_header(readings)[2:4])]
     names = _hallway_names(hmap, located)
     columns = [_json_column([r[k] for r in readings.rows]) for k in range(len(readings.header))]
-    columns += [_json_strings(names), [repr(v) for v in np.round(located.offset_m, 4).tolist()]]
+    offsets = np.round(located.offset_m, 4).tolist()
+    columns += [_json_strings(names), [repr(v) if v == v else "null" for v in offsets]]
     x = [repr(v) for v in np.round(located.x, 4).tolist()]
     y = [repr(v) for v in np.round(located.y, 4).tolist()]
     yield '{"type": "FeatureCollection", "properties": {"units": "m"}, "features": [\n'

@@ -29,7 +29,7 @@ from hallsnap.noise import noise_of
 from hallsnap.path import SnappedPath
 from hallsnap.pipeline import PathMatch
 from hallsnap.search import SnappedSegment
-from hallsnap.turnarounds import turnarounds, waypoints
+from hallsnap.turnarounds import route_of, turnarounds
 
 __all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_path_csv"]
 
@@ -46,7 +46,7 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
     ids = hmap.ids
     noise = noise_of(result)
     doubts = {d.segment: d.reason for d in noise.doubtful}
-    route = waypoints(hmap, result.intersections)
+    route = route_of(hmap, result)
     turn = hmap.turnaround.tolist()  # per point, as plain bools: quick to look up
     return {
         "method": result.method,
@@ -155,28 +155,40 @@ def read_path(path: str | os.PathLike[str]) -> SnappedPath:
     """Read a snapped path back: ``path.csv`` and, beside it, ``path.geojson``.
 
     ``path.geojson`` gives the polyline's vertices and their times, so that positions
-    between samples are interpolated along the hallways even at turns.  Without it every
+    between samples are interpolated along the hallways even at turns, and the time spans
+    of excursions off the map (:attr:`SnappedPath.off_map`).  Without it every
     sample is taken as a vertex, which cuts corners by at most a sample's travel.
     Rows with NaN positions (no position there) are allowed.
     """
     p = check_readable(path, "path")
     t, x, y, theta = read_path_csv(p)
     geo = p.with_name("path.geojson") if p.name == "path.csv" else p.with_suffix(".geojson")
-    if geo.is_file():
-        xy, vt = _vertices(geo)
-    else:
+    if not geo.is_file():
         ok = np.isfinite(x) & np.isfinite(y)
-        xy, vt = np.column_stack([x[ok], y[ok]]), t[ok]
-    return SnappedPath(t, x, y, theta, xy, vt)
+        return SnappedPath(t, x, y, theta, np.column_stack([x[ok], y[ok]]), t[ok])
+    xy, vt, away = _vertices(geo)
+    off = np.zeros(t.size, dtype=bool)
+    for start, end in away:
+        off |= (t >= start) & (t <= end)
+    return SnappedPath(t, x, y, theta, xy, vt, off)
 
 
-def _vertices(geo: pathlib.Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _vertices(
+    geo: pathlib.Path,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], list[tuple[float, float]]]:
+    """The path's vertices and their times, and the time spans of its excursions."""
     try:
         doc = json.loads(geo.read_text(encoding="utf-8"))
-        line = next(f for f in doc["features"] if f["geometry"]["type"] == "LineString")
+        lines = [f for f in doc["features"] if f["geometry"]["type"] == "LineString"]
+        line = next(f for f in lines if f["properties"].get("kind", "path") == "path")
         xy = np.asarray(line["geometry"]["coordinates"], dtype=np.float64).reshape(-1, 2)
         vt = np.asarray(line["properties"]["times"], dtype=np.float64)
-    except (ValueError, KeyError, TypeError, StopIteration) as err:
+        away = [
+            (float(f["properties"]["t_start"]), float(f["properties"]["t_end"]))
+            for f in lines
+            if f["properties"].get("kind") == "excursion"
+        ]
+    except (ValueError, KeyError, TypeError, AttributeError, StopIteration) as err:
         raise InputFileError(
             f"{geo}: expected hallsnap's path.geojson (a LineString with 'times')"
         ) from err
@@ -184,14 +196,17 @@ def _vertices(geo: pathlib.Path) -> tuple[NDArray[np.float64], NDArray[np.float6
         raise InputFileError(
             f"{geo}: expected one time per vertex, got {vt.size} for {xy.shape[0]}"
         )
-    return xy, vt
+    return xy, vt, away
 
 
 def path_geojson(match: PathMatch) -> dict[str, Any]:
     """The path as a GeoJSON FeatureCollection (coordinates in metres, map frame).
 
-    The LineString leaves out the turnaround points passed straight through (each in the
-    middle of a straight piece).  Its Points are the path's
+    The path's LineString (``kind`` ``"path"``) leaves out the turnaround points passed
+    straight through (each in the middle of a straight piece), and jumps across an
+    excursion off the map; each excursion is a LineString of its own (``kind``
+    ``"excursion"``, with the ``t_start``, ``t_end``, ``from``, ``to`` and ``travel_m`` of
+    ``summary.json``'s ``excursions``), through its samples.  Its Points are the path's
     :func:`~hallsnap.turnarounds.waypoints` (``kind``
     ``"intersection"``, or ``"turnaround"`` where it turned back between intersections),
     each once, in the order first reached, with its places in the order (``order``).
@@ -212,7 +227,7 @@ def path_geojson(match: PathMatch) -> dict[str, Any]:
             "coordinates": poses.vertices_xy_m[keep].round(4).tolist(),
         },
     }
-    passed = np.asarray(waypoints(hmap, result.intersections), dtype=np.int64)
+    passed = np.asarray(route_of(hmap, result), dtype=np.int64)
     first = np.unique(passed, return_index=True)[1]
     seen = passed[np.sort(first)].tolist()  # in the order first reached
     points = [
@@ -227,7 +242,21 @@ def path_geojson(match: PathMatch) -> dict[str, Any]:
         }
         for i in seen
     ]
-    return {"type": "FeatureCollection", "features": [line, *points]}
+    return {"type": "FeatureCollection", "features": [line, *points, *_excursions(match)]}
+
+
+def _excursions(match: PathMatch) -> list[dict[str, Any]]:
+    """A LineString per excursion off the map: where it left, then its samples' positions."""
+    ids, path, out = match.hmap.ids, match.path, []
+    for s in match.result.segments:
+        if not s.off_map:
+            continue
+        i, j = s.segment.i_start, s.segment.i_end
+        xy = np.vstack([s.start_xy_m, np.column_stack([path.x[i:j], path.y[i:j]])])
+        props = {"kind": "excursion", **_excursion_dict(ids, s)}
+        geometry = {"type": "LineString", "coordinates": xy.round(4).tolist()}
+        out.append({"type": "Feature", "properties": props, "geometry": geometry})
+    return out
 
 
 def _corners(hmap: HallwayMap, nodes: tuple[int, ...]) -> NDArray[np.bool_]:

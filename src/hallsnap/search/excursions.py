@@ -19,9 +19,12 @@ intersection, or off the map) pays ``STOP_COST`` (1) more unless ``open_end``.  
 that prior and the U-turn prior, 50 simulated walks with the paper's noise came out right
 half as often (office 38 % against 62 %, grid 28 % against 60 %).
 
-The search is exact over these transitions (a dense Viterbi pass per start, in numpy);
-its memory grows with segments times states, so it suits a log of hours on a building's
-map, not a day on a campus (:data:`MAX_CELLS`).  It is meant for chord segments
+The search is a dense Viterbi pass per start, in numpy, over every arrival state, with
+two shortcuts: a map point keeps only the heading of its cheapest landing, and runs from
+map points and excursions start only from states within ``PRUNE_MARGIN`` (30, a
+likelihood ratio of e**30) of the best of their row.  Its memory grows with segments times
+states, so it suits a log of hours on a building's map, not a day on a campus
+(:data:`MAX_CELLS`).  It is meant for chord segments
 (:func:`hallsnap.segment_chords`) on a map with a turnaround point every metre or so
 (:meth:`hallsnap.HallwayMap.with_turnaround_points`), where a device can turn back, and
 land, anywhere along a hallway; :func:`hallsnap.snap_odometry` with ``excursions=True``
@@ -83,7 +86,8 @@ MAX_EXCURSION_SEGMENTS = 8  # segments one excursion may skip
 LENGTH_SIGMA_M = 1.0  # a run's length error: at least this spread (m) ...
 LENGTH_SIGMA = 0.15  # ... or this fraction of the segment
 TURN_SIGMA_RAD = 0.35  # a run's turn error spread
-MAX_CELLS = 15_000_000  # segments x states the search keeps (17 bytes each), at most
+PRUNE_MARGIN = 30.0  # runs from points, and excursions, only from states this near the best
+MAX_CELLS = 15_000_000  # chords x (states + points) the search keeps (17-25 bytes each)
 RASTER_CELL_M = 0.25  # resolution of the nearest-point lookup for landings
 RASTER_CELLS = 4_000_000  # ... coarsened so that it has at most this many cells
 RASTER_MARGIN_M = 10.0  # ... around the map's points
@@ -222,9 +226,9 @@ class _Lattice:
         cells = (len(segments) + 1) * (space.n_states + len(hmap))
         if cells > MAX_CELLS:
             raise SnapError(
-                f"excursions: {len(segments)} segments on a map of {space.n_states} "
-                f"arrival states need {cells:,} search cells, more than {MAX_CELLS:,}; "
-                "split the log"
+                f"excursions: {len(segments)} chords on a map of {space.n_states} "
+                f"arrival states and {len(hmap)} points need {cells:,} search cells, "
+                f"more than {MAX_CELLS:,}; split the log"
             )
         length = np.array([abs(s.length_m) for s in segments], dtype=np.float64)
         course = np.cumsum([s.turn_rad for s in segments], dtype=np.float64)
@@ -244,9 +248,11 @@ class _Lattice:
         )
 
     def solve(self, start: Start, tuning: _Tuning, *, open_end: bool) -> SnapResult:
-        """The best path from ``start``: the device leaves the map point nearest it."""
+        """The best path from ``start``: its intersection, or the map point nearest its pose."""
         rows = _Rows.empty(len(self.segments), self.space.n_states, len(self.hmap))
-        origin = int(self.nearest(start.xy_m[None])[0][0])
+        origin = (
+            start.node if start.first_hop is None else int(self.nearest(start.xy_m[None])[0][0])
+        )
         rows.cost[0, self.space.n_states + origin] = 0.0
         rows.heading[0, origin] = start.heading_rad
         for k in range(len(self.segments)):
@@ -267,6 +273,8 @@ class _Lattice:
             pieces = [*self._trace(rows, j, left), last]
         else:
             pieces = self._trace(rows, n_seg, code)
+            stop = score - float(rows.cost[-1, code])  # ending at a turnaround point
+            pieces[-1] = dataclasses.replace(pieces[-1], cost=pieces[-1].cost + stop)
         begin = Start(origin, start.heading_rad, self.hmap.xy_m[origin])
         return SnapResult(
             "global",
@@ -294,29 +302,50 @@ class _Lattice:
 
     def _runs(self, rows: _Rows, k: int) -> None:
         """Row ``k + 1``'s arrival states: segment ``k`` as a run, from any state."""
-        sp, mv, seg, ns = self.space, self.moves, self.segments[k], self.space.n_states
-        dm, dr, prev = abs(seg.length_m), seg.turn_rad, rows.cost[k]
-        total = prev[sp.src] + chord_cost(dm, dr, sp.kind_hm_m, sp.kind_hr_rad)[sp.kind]
-        live = np.flatnonzero(np.isfinite(total))
-        at = np.flatnonzero(np.isfinite(prev[ns:]))
+        dest, value, first = self._from_states(rows, k)
+        node, move, from_point = self._from_points(rows, k)
+        dest = np.r_[dest, self.space.arrive[move]]
+        value = np.r_[value, from_point]
+        kind = np.r_[np.zeros(first.size, np.int8), np.ones(move.size, np.int8)]
+        a, b = np.r_[first, node], np.r_[np.full(first.size, -1), move]
+        pick = _first_per(dest, value)
+        rows.keep(k + 1, dest[pick], value[pick], kind[pick], a[pick], b[pick])
+
+    def _from_states(self, rows: _Rows, k: int) -> tuple[IntArray, FloatArray, IntArray]:
+        """Per arrival state: its cheapest run from an arrival state, and that transition.
+
+        The transitions are sorted by the state they arrive in, so this is one reduction
+        per state; of equal costs, the first transition.  Only states reached.
+        """
+        sp, seg = self.space, self.segments[k]
+        if not sp.src.size:
+            return np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+        step = chord_cost(abs(seg.length_m), seg.turn_rad, sp.kind_hm_m, sp.kind_hr_rad)
+        total = rows.cost[k][sp.src] + step[sp.kind]
+        best = np.minimum.reduceat(total, sp.dest_starts)
+        sizes = np.diff(np.r_[sp.dest_starts, total.size])
+        where = np.where(total == np.repeat(best, sizes), np.arange(total.size), total.size)
+        first = np.minimum.reduceat(where, sp.dest_starts)
+        reached = np.isfinite(best)
+        return sp.dest_of_group[reached], best[reached], first[reached]
+
+    def _from_points(self, rows: _Rows, k: int) -> tuple[IntArray, IntArray, FloatArray]:
+        """Every run from a map point reached (after an excursion): point, move, cost."""
+        mv, seg, ns = self.moves, self.segments[k], self.space.n_states
+        at = np.flatnonzero(rows.cost[k][ns:] <= rows.cost[k].min() + PRUNE_MARGIN)
         counts = mv.offsets[at + 1] - mv.offsets[at]
         move = concat_ranges(mv.offsets[at], counts)
         node = np.repeat(at, counts)
         hr = wrap_angle(mv.heading_out_rad[move] - rows.heading[k, node])
-        from_point = prev[ns + node] + chord_cost(dm, dr, mv.length_m[move], hr)
-        dest = np.r_[sp.dest[live], sp.arrive[move]]
-        value = np.r_[total[live], from_point]
-        kind = np.r_[np.zeros(live.size, np.int8), np.ones(move.size, np.int8)]
-        a, b = np.r_[live, node], np.r_[np.full(live.size, -1), move]
-        first = _first_per(dest, (b, a, kind, value))
-        rows.keep(k + 1, dest[first], value[first], kind[first], a[first], b[first])
+        step = chord_cost(abs(seg.length_m), seg.turn_rad, mv.length_m[move], hr)
+        return node, move, rows.cost[k][ns + node] + step
 
     def _excursions(self, rows: _Rows, k: int, tuning: _Tuning) -> None:
         """Row ``k + 1``'s points: an excursion over segments ``j..k``, from any state."""
         first_row = max(0, k + 1 - tuning.span)
         parts = [self._leaving(rows, j, k, tuning) for j in range(first_row, k + 1)]
         land, value, j, code, heading = (np.concatenate(p) for p in zip(*parts, strict=True))
-        first = _first_per(land, (code, j, value))
+        first = _first_per(land, value)
         at = self.space.n_states + land[first]
         better = value[first] < rows.cost[k + 1, at]
         first, at = first[better], at[better]
@@ -332,7 +361,7 @@ class _Lattice:
         lands with.
         """
         ns, prev = self.space.n_states, rows.cost[j]
-        code = np.flatnonzero(np.isfinite(prev))
+        code = np.flatnonzero(prev <= prev.min() + PRUNE_MARGIN)
         on_point = code >= ns
         state = np.minimum(code, ns - 1)
         node = np.where(on_point, code - ns, self.state_node[state])
@@ -417,11 +446,12 @@ def _renumbered(piece: SnappedSegment, index: int) -> SnappedSegment:
     return dataclasses.replace(piece, segment=dataclasses.replace(piece.segment, index=index))
 
 
-def _first_per(group: IntArray, keys: tuple[NDArray[np.generic], ...]) -> IntArray:
-    """For each value of ``group``, the entry that sorts first by ``keys`` (last key first)."""
+def _first_per(group: IntArray, value: FloatArray) -> IntArray:
+    """For each value of ``group``, the entry of least ``value`` (of equals, the first)."""
     if not group.size:
         return np.zeros(0, dtype=np.int64)
-    order = np.lexsort((*keys, group))
+    order = np.argsort(value, kind="stable")
+    order = order[np.argsort(group[order], kind="stable")]
     return np.asarray(order[np.r_[True, group[order][1:] != group[order][:-1]]], dtype=np.int64)
 
 
@@ -485,14 +515,21 @@ class _NearestPoint:
         shape = np.maximum(np.ceil(size / cell).astype(np.int64), 1)
         ij = np.minimum(((xy_m - low) / cell).astype(np.int64), shape - 1)
         seed = np.full(tuple(shape), -1, dtype=np.int64)
-        seed[ij[:, 0], ij[:, 1]] = np.arange(len(xy_m))
+        off_centre = np.hypot(*(xy_m - low - (ij + 0.5) * cell).T)
+        last_wins = np.argsort(-off_centre, kind="stable")  # in a shared cell, the nearest
+        seed[ij[last_wins, 0], ij[last_wins, 1]] = last_wins
         near = ndimage.distance_transform_edt(
             seed < 0, return_distances=False, return_indices=True
         )
         return cls(low, cell, seed[near[0], near[1]], xy_m)
 
     def __call__(self, xy: FloatArray) -> tuple[IntArray, FloatArray]:
-        """The point nearest each of ``xy`` (to within a cell), and its distance."""
+        """The point nearest each of ``xy``, and its distance.
+
+        Looked up by the raster cell ``xy`` is in, so it may be farther than the nearest
+        point by up to two cell diagonals (0.7 m with 0.25 m cells; 0.5 m seen on the
+        fr079 map); of points sharing a cell, the one nearest its centre.
+        """
         shape = np.array(self.point.shape)
         ij = np.clip(np.floor((xy - self.low) / self.cell_m).astype(np.int64), 0, shape - 1)
         point = self.point[ij[:, 0], ij[:, 1]]

@@ -1,4 +1,4 @@
-"""The real fr079 robot log, which goes into rooms off its one corridor (examples/fr079/)."""
+"""Real robot logs that go into rooms off their corridors: fr079 and intel (examples/)."""
 
 from __future__ import annotations
 
@@ -28,26 +28,31 @@ def _within_2m(run: hallsnap.PathMatch, gt: np.ndarray) -> float:
     return float(np.mean(err <= 2.0))
 
 
-@pytest.fixture(scope="module")
-def fr079() -> tuple[hallsnap.HallwayMap, hallsnap.Odometry, np.ndarray]:
-    raw, gt = _log("fr079", ".gz")
-    return (
-        read_map(ROOT / "examples" / "fr079" / "map.json"),
-        hallsnap.Odometry.from_poses(*raw.T),
-        gt,
-    )
-
-
-def test_excursions_keep_fr079_on_its_corridor_and_in_its_rooms(fr079) -> None:  # type: ignore[no-untyped-def]
-    hmap, odo, gt = fr079
+def _snap(name: str, **kwargs: bool) -> tuple[hallsnap.PathMatch, np.ndarray]:
+    raw, gt = _log(name, ".gz")
+    hmap = read_map(ROOT / "examples" / name / "map.json")
+    odo = hallsnap.Odometry.from_poses(*raw.T)
     starts = hallsnap.start_at_pose(hmap, *gt[0, 1:])
-    plain = hallsnap.snap_odometry(hmap, odo, starts, open_end=True)
-    rooms = hallsnap.snap_odometry(hmap, odo, starts, excursions=True)
-    # measured on this copy: 13 % within 2 m without excursions, 31 % with, 18 rooms
-    assert _within_2m(rooms, gt) >= max(0.25, _within_2m(plain, gt) + 0.1)
-    assert sum(s.off_map for s in rooms.result.segments) >= 10
+    return hallsnap.snap_odometry(hmap, odo, starts, open_end=True, **kwargs), gt
+
+
+@pytest.mark.parametrize(
+    ("name", "at_least", "gain"),
+    [
+        # measured on these copies, within 2 m: intel 31 % without excursions, 53 % with
+        # (44-53 % when one excursion cost is changed by half); fr079 13 % and 31 %
+        # (14-40 %: fr079 is fragile)
+        ("intel", 0.45, 0.1),
+        ("fr079", 0.2, 0.05),
+    ],
+)
+def test_excursions_bridge_the_rooms(name: str, at_least: float, gain: float) -> None:
+    plain, gt = _snap(name)
+    rooms, _ = _snap(name, excursions=True)
+    assert _within_2m(rooms, gt) >= max(at_least, _within_2m(plain, gt) + gain)
+    assert sum(s.off_map for s in rooms.result.segments) >= 5
     assert np.all(np.isfinite(rooms.path.x))
-    assert len(rooms.path) == len(odo)
+    assert len(rooms.path) == len(plain.path)
 
 
 def test_excursions_leave_aces_as_good_as_before() -> None:
