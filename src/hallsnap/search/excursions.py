@@ -112,11 +112,24 @@ def chord_cost(
     >>> chord_cost(10.0, 0.0, np.array([11.5, 10.0, 10.0]), np.array([0.0, 0.35, np.pi]))
     array([ 0.5      ,  0.5      , 42.2840996])
     """
+    return _chord_cost(dm, dr, hm, hr, _u_turn_prior(hr))
+
+
+def _u_turn_prior(hr: FloatArray) -> FloatArray:
+    return np.asarray(U_TURN_COST * (np.abs(wrap_angle(hr)) >= U_TURN_MIN_RAD), dtype=np.float64)
+
+
+def _chord_cost(
+    dm: float | FloatArray,
+    dr: float | FloatArray,
+    hm: FloatArray,
+    hr: FloatArray,
+    prior: FloatArray,
+) -> FloatArray:
+    """:func:`chord_cost` with its U-turn prior given (fixed per run kind)."""
     sigma = np.maximum(LENGTH_SIGMA_M, LENGTH_SIGMA * np.abs(dm))
     turn = wrap_angle(dr - hr) / TURN_SIGMA_RAD
-    u_turn = np.abs(wrap_angle(hr)) >= U_TURN_MIN_RAD
-    cost = 0.5 * (((dm - hm) / sigma) ** 2 + turn**2) + U_TURN_COST * u_turn
-    return np.asarray(cost, dtype=np.float64)
+    return np.asarray(0.5 * (((dm - hm) / sigma) ** 2 + turn**2) + prior, dtype=np.float64)
 
 
 @dataclass(frozen=True, slots=True)
@@ -219,6 +232,7 @@ class _Lattice:
     vertex: FloatArray  # (K + 1, 2): where every chord starts, and the last one ends
     travel: FloatArray  # (K + 1,): the chords' lengths, summed
     nearest: _NearestPoint
+    kind_prior: FloatArray  # the U-turn prior of every kind of run
 
     @classmethod
     def of(cls, hmap: HallwayMap, moves: Moves, segments: Sequence[Segment]) -> _Lattice:
@@ -245,6 +259,7 @@ class _Lattice:
             np.vstack([np.zeros((1, 2)), np.cumsum(step, axis=0)]),
             np.r_[0.0, np.cumsum(length)],
             _NearestPoint.of(hmap.xy_m),
+            _u_turn_prior(space.kind_hr_rad),
         )
 
     def solve(self, start: Start, tuning: _Tuning, *, open_end: bool) -> SnapResult:
@@ -308,7 +323,7 @@ class _Lattice:
         value = np.r_[value, from_point]
         kind = np.r_[np.zeros(first.size, np.int8), np.ones(move.size, np.int8)]
         a, b = np.r_[first, node], np.r_[np.full(first.size, -1), move]
-        pick = _first_per(dest, value)
+        pick = _first_per(dest, value, self.space.n_states)
         rows.keep(k + 1, dest[pick], value[pick], kind[pick], a[pick], b[pick])
 
     def _from_states(self, rows: _Rows, k: int) -> tuple[IntArray, FloatArray, IntArray]:
@@ -320,7 +335,9 @@ class _Lattice:
         sp, seg = self.space, self.segments[k]
         if not sp.src.size:
             return np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-        step = chord_cost(abs(seg.length_m), seg.turn_rad, sp.kind_hm_m, sp.kind_hr_rad)
+        step = _chord_cost(
+            abs(seg.length_m), seg.turn_rad, sp.kind_hm_m, sp.kind_hr_rad, self.kind_prior
+        )
         total = rows.cost[k][sp.src] + step[sp.kind]
         best = np.minimum.reduceat(total, sp.dest_starts)
         sizes = np.diff(np.r_[sp.dest_starts, total.size])
@@ -345,7 +362,7 @@ class _Lattice:
         first_row = max(0, k + 1 - tuning.span)
         parts = [self._leaving(rows, j, k, tuning) for j in range(first_row, k + 1)]
         land, value, j, code, heading = (np.concatenate(p) for p in zip(*parts, strict=True))
-        first = _first_per(land, value)
+        first = _first_per(land, value, len(self.hmap))
         at = self.space.n_states + land[first]
         better = value[first] < rows.cost[k + 1, at]
         first, at = first[better], at[better]
@@ -446,13 +463,17 @@ def _renumbered(piece: SnappedSegment, index: int) -> SnappedSegment:
     return dataclasses.replace(piece, segment=dataclasses.replace(piece.segment, index=index))
 
 
-def _first_per(group: IntArray, value: FloatArray) -> IntArray:
-    """For each value of ``group``, the entry of least ``value`` (of equals, the first)."""
-    if not group.size:
-        return np.zeros(0, dtype=np.int64)
-    order = np.argsort(value, kind="stable")
-    order = order[np.argsort(group[order], kind="stable")]
-    return np.asarray(order[np.r_[True, group[order][1:] != group[order][:-1]]], dtype=np.int64)
+def _first_per(group: IntArray, value: FloatArray, size: int) -> IntArray:
+    """For each value of ``group`` (below ``size``), the entry of least ``value``.
+
+    Of equal values, the first entry; in order of ``group``.
+    """
+    best = np.full(size, np.inf)
+    np.minimum.at(best, group, value)
+    hit = np.flatnonzero(value == best[group])
+    first = np.full(size, group.size, dtype=np.int64)
+    np.minimum.at(first, group[hit], hit)
+    return np.asarray(first[first < group.size], dtype=np.int64)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
