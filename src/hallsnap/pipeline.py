@@ -284,7 +284,7 @@ def route_alternatives(
     >>> found = route_alternatives(run, starts, 2)
     >>> [([run.hmap.ids[s.nodes[-1]] for s in r.segments], round(r.confidence, 2))
     ...  for r in found]
-    [(['B', 'C'], 0.92), (['B', 'B~C@8'], 0.08)]
+    [(['B', 'C'], 0.9), (['B', 'B~C@8'], 0.1)]
     """
     width = beam_width or max(20, 4 * n)
     ranked = alternatives(
