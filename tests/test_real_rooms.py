@@ -39,11 +39,11 @@ def _snap(name: str, **kwargs: bool) -> tuple[hallsnap.PathMatch, np.ndarray]:
 @pytest.mark.parametrize(
     ("name", "at_least", "gain"),
     [
-        # measured on these copies, within 2 m: intel 31 % without excursions, 53 % with
-        # (44-53 % when one excursion cost is changed by half); fr079 13 % and 31 %
-        # (14-40 %: fr079 is fragile)
-        ("intel", 0.45, 0.1),
-        ("fr079", 0.2, 0.05),
+        # measured on these copies, within 2 m: intel 32 % without excursions, 99 % with
+        # (96-100 % when one excursion cost is changed by half; 53 % without taking out
+        # the odometry's drift of -3.3 deg/m); fr079 13 % and 45 % (16-45 %: fragile)
+        ("intel", 0.9, 0.3),
+        ("fr079", 0.3, 0.1),
     ],
 )
 def test_excursions_bridge_the_rooms(name: str, at_least: float, gain: float) -> None:
@@ -53,6 +53,15 @@ def test_excursions_bridge_the_rooms(name: str, at_least: float, gain: float) ->
     assert sum(s.off_map for s in rooms.result.segments) >= 5
     assert np.all(np.isfinite(rooms.path.x))
     assert len(rooms.path) == len(plain.path)
+
+
+def test_the_drift_per_metre_is_found_in_the_real_logs() -> None:
+    # fitted to the ground truth (heading error against distance driven): -3.35 deg/m on
+    # intel, -1.02 deg/m on fr079
+    intel, _ = _snap("intel", excursions=True)
+    fr079, _ = _snap("fr079", excursions=True)
+    assert np.degrees(intel.curvature_bias_rad_per_m) == pytest.approx(-3.35, abs=0.1)
+    assert np.degrees(fr079.curvature_bias_rad_per_m) == pytest.approx(-1.02, abs=0.1)
 
 
 def test_excursions_leave_aces_as_good_as_before() -> None:

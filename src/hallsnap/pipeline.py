@@ -31,6 +31,7 @@ import numpy as np
 
 from hallsnap.chords import segment_chords
 from hallsnap.corridors import merge_length_m, turn_threshold_rad
+from hallsnap.curvature import curvature_bias, without_curvature
 from hallsnap.errors import SnapError
 from hallsnap.excursion_path import place_excursions
 from hallsnap.map import HallwayMap
@@ -73,6 +74,9 @@ class PathMatch:
     hmap : HallwayMap
         The map ``result``'s indices refer to: the map snapped onto, with its turnaround
         points if any (the caller's map's points keep their indices in it).
+    curvature_bias_rad_per_m : float
+        With ``excursions``: the heading drift per metre driven found in the log and taken
+        out before snapping (:func:`hallsnap.curvature.curvature_bias`); else 0.
     """
 
     odometry: Odometry
@@ -80,6 +84,7 @@ class PathMatch:
     result: SnapResult
     path: SnappedPath
     hmap: HallwayMap
+    curvature_bias_rad_per_m: float = 0.0
 
 
 def snap_odometry(
@@ -129,7 +134,11 @@ def snap_odometry(
     track (:func:`hallsnap.segment_chords`, instead of at its turns), and snapped by
     global search onto the map with a turnaround point every ``turnaround_spacing_m``
     (default ``EXCURSION_SPACING_M``, 1 m), where an excursion can land and the device
-    can turn back.  Its samples are placed by :func:`hallsnap.place_excursions`.  It is
+    can turn back.  Before that, the odometry's heading drift per metre driven is read off
+    the map's hallway directions and taken out (:mod:`hallsnap.curvature`; only when all
+    ``starts`` have one heading; :attr:`PathMatch.curvature_bias_rad_per_m`), since an
+    excursion carries the dead reckoning's heading through a room.  Its samples are placed
+    by :func:`hallsnap.place_excursions`.  It is
     what real robot logs need (``benchmarks/README.md``: on the intel and fr079 logs,
     within 2 m 31 -> 53 % and 13 -> 31 %), and it is off by default because it needs a
     known start, has only global search, and keeps a table of segments times states
@@ -224,15 +233,20 @@ def _snap_with_excursions(
     if name != Method.GLOBAL.value:
         raise SnapError(f"excursions: expected method 'global' (the only one), got {name!r}")
     on = hmap.with_turnaround_points(spacing_m=spacing_m)
+    anchored = anchor_starts(on, starts) or ()
+    headings = {s.heading_rad for s in anchored}
+    rate = curvature_bias(hmap, odometry, headings.pop()) if len(headings) == 1 else 0.0
+    straight = without_curvature(odometry, rate)
     result = snap_excursions(
         on,
-        segment_chords(odometry),
-        anchor_starts(on, starts) or (),
+        segment_chords(straight),
+        anchored,
         straight_tolerance_deg=straight_tolerance_deg,
         open_end=open_end,
     )
-    path = place_excursions(on, odometry, result)
-    return PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
+    path = place_excursions(on, straight, result)
+    pieces = tuple(s.segment for s in result.segments)
+    return PathMatch(odometry, pieces, result, path, on, rate)
 
 
 def _with_whole_hallways(on: HallwayMap, hmap: HallwayMap) -> HallwayMap:

@@ -2,7 +2,8 @@
 
 - ``summary.json``: the method, the metric, the intersections in order (the start first,
   those passed straight through included), where the path turned back between
-  intersections, the excursions off the map (with ``excursions``), the score, and one
+  intersections, the excursions off the map (with ``excursions``, and the heading drift
+  per metre taken out of the log before, ``curvature_bias_deg_per_m``), the score, and one
   record per segment with its times, the run it was snapped to and the corrections the
   snap needed (``null`` for an excursion, which was not matched to a hallway).
 - ``path.csv``: ``t,x,y,theta``, one row per odometry sample (metres, radians).
@@ -69,6 +70,7 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
             for u in turnarounds(match)
         ],
         "excursions": [_excursion_dict(ids, s) for s in result.segments if s.off_map],
+        "curvature_bias_deg_per_m": round(float(np.degrees(match.curvature_bias_rad_per_m)), 4),
         "score": result.score,
         "noise": noise.as_dict(),
         "segments": [

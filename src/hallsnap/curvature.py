@@ -1,0 +1,144 @@
+"""Heading drift per metre driven, read off the map's hallway directions.
+
+Wheel odometry whose wheels differ a little in radius turns a little with every metre it
+drives: its heading drifts by a steady rate per metre (the intel log: 3.3 degrees to the
+right per metre).  Runs along hallways hide that drift, since every run takes the hallway's
+direction, but an excursion into a room carries it through (its heading is the dead
+reckoning's), and comes out of the room turned.
+
+:func:`curvature_bias` estimates the rate from the log and the map alone: the log is cut
+into chords (:func:`hallsnap.segment_chords`), and of every rate on a grid, the one that
+turns the most chord length onto the map's hallway directions wins.  Each chord of at least
+``min_chord_m`` counts, by its length, how close its direction (from the start heading, its
+turns, less the rate times the distance driven to its middle) is to the direction of each
+hallway (either way along it), by a von Mises kernel on the doubled angle, weighted by the
+hallways' total length in that direction.  That assumes that most of the log's long chords
+run along hallways, as they do on the real logs (aces, intel, fr079: within 0.07 degrees
+per metre of a fit to the ground truth).  :func:`without_curvature` takes it out.
+
+Examples
+--------
+A device drives round a 20 x 10 m loop twice, its odometry turning 3 degrees left per metre:
+
+>>> import numpy as np
+>>> from hallsnap import HallwayMap, walk_odometry
+>>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 20, 0), ("C", 20, 10), ("D", 0, 10)],
+...     [("A", "B"), ("B", "C"), ("C", "D"), ("D", "A")])
+>>> odo = walk_odometry(hmap, list("ABCDABCDA"), rng=np.random.default_rng(0))
+>>> drifting = Odometry(odo.t, odo.dm, odo.dr + np.radians(3.0) * odo.dm)
+>>> round(float(np.degrees(curvature_bias(hmap, drifting, 0.0))), 1)
+3.0
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hallsnap.chords import segment_chords
+from hallsnap.errors import SnapError
+from hallsnap.map import HallwayMap
+from hallsnap.odometry import Odometry
+
+__all__ = ["curvature_bias", "without_curvature"]
+
+FloatArray = NDArray[np.float64]
+
+MAX_RATE_RAD_PER_M = np.radians(6.0)  # the rates tried: up to this either way ...
+RATE_STEP_RAD_PER_M = np.radians(0.01)  # ... in these steps
+KERNEL_RAD = np.radians(10.0)  # how near a hallway's direction a chord counts
+MIN_CHORD_M = 1.0  # shorter chords (turning, wobbling) do not count
+DIRECTION_STEP_RAD = np.radians(0.1)  # hallway directions closer than this are one
+
+
+def curvature_bias(
+    hmap: HallwayMap,
+    odometry: Odometry,
+    heading_rad: float,
+    *,
+    max_rate_rad_per_m: float = MAX_RATE_RAD_PER_M,
+    kernel_rad: float = KERNEL_RAD,
+    min_chord_m: float = MIN_CHORD_M,
+) -> float:
+    """The odometry's heading drift per metre driven (rad/m, positive: to the left).
+
+    Parameters
+    ----------
+    hmap : HallwayMap
+    odometry : Odometry
+    heading_rad : float
+        The device's heading at the start, in the map frame.
+    max_rate_rad_per_m, kernel_rad, min_chord_m : float, keyword-only
+        The rates tried (up to this either way, in steps of 0.01 degrees per metre), the
+        width of the direction kernel, and the shortest chord that counts.
+
+    Returns
+    -------
+    float
+        The drift: what the odometry turns per metre on its own (to take out with
+        :func:`without_curvature`); 0 if no chord is long enough to count.
+
+    Raises
+    ------
+    SnapError
+        If a tuning value is not positive and finite.
+    """
+    for name, value in (
+        ("max_rate_rad_per_m", max_rate_rad_per_m),
+        ("kernel_rad", kernel_rad),
+        ("min_chord_m", min_chord_m),
+    ):
+        if not (np.isfinite(value) and value > 0):
+            raise SnapError(f"{name}: expected a positive finite value, got {value}")
+    length, course, driven = _chords(odometry, min_chord_m)
+    if not length.size:
+        return 0.0
+    rates = np.arange(
+        -max_rate_rad_per_m, max_rate_rad_per_m + RATE_STEP_RAD_PER_M / 2, RATE_STEP_RAD_PER_M
+    )
+    direction, weight = _directions(hmap)
+    concentration = 1.0 / (2.0 * kernel_rad) ** 2
+    theta = heading_rad + course[None, :] - rates[:, None] * driven[None, :]
+    score = np.zeros(rates.size)
+    for h, w in zip(direction.tolist(), weight.tolist(), strict=True):
+        near = np.exp(concentration * (np.cos(2.0 * (theta - h)) - 1.0))
+        score += w * (near @ length)
+    return float(rates[int(np.argmax(score))])
+
+
+def without_curvature(odometry: Odometry, rate_rad_per_m: float) -> Odometry:
+    """``odometry`` with a heading drift of ``rate_rad_per_m`` per metre driven taken out.
+
+    Examples
+    --------
+    >>> odo = Odometry(np.arange(3.0), np.array([0.0, 1.0, 1.0]), np.array([0.0, 0.1, 0.1]))
+    >>> without_curvature(odo, 0.1).dr.tolist()
+    [0.0, 0.0, 0.0]
+    """
+    return Odometry(odometry.t, odometry.dm, odometry.dr - rate_rad_per_m * odometry.dm)
+
+
+def _chords(odometry: Odometry, min_chord_m: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Each long chord's length, course from heading 0, and the distance driven to its middle.
+
+    The distance is signed (backing up drives it back), as the drift follows the wheels.
+    """
+    segments = segment_chords(odometry)
+    length = np.array([s.length_m for s in segments])
+    course = np.cumsum([s.turn_rad for s in segments])
+    driven = np.r_[0.0, np.cumsum(odometry.dm)]
+    middle = np.array([0.5 * (driven[s.i_start] + driven[s.i_end]) for s in segments])
+    keep = length >= min_chord_m
+    return length[keep], course[keep], middle[keep]
+
+
+def _directions(hmap: HallwayMap) -> tuple[FloatArray, FloatArray]:
+    """The map's hallway directions (modulo a half turn) and their total length."""
+    d = hmap.xy_m[hmap.hallways[:, 1]] - hmap.xy_m[hmap.hallways[:, 0]]
+    angle = np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi)
+    key = np.round(angle / DIRECTION_STEP_RAD).astype(np.int64) % round(np.pi / DIRECTION_STEP_RAD)
+    unique, where = np.unique(key, return_inverse=True)
+    weight = np.bincount(where, weights=np.hypot(d[:, 0], d[:, 1]))
+    return np.asarray(unique * DIRECTION_STEP_RAD, dtype=np.float64), np.asarray(
+        weight, dtype=np.float64
+    )
