@@ -138,11 +138,12 @@ def snap_odometry(
     the map's hallway directions and taken out (:mod:`hallsnap.curvature`; only when all
     ``starts`` have one heading; :attr:`PathMatch.curvature_bias_rad_per_m`), since an
     excursion carries the dead reckoning's heading through a room.  Its samples are placed
-    by :func:`hallsnap.place_excursions`.  It is
-    what real robot logs need (``benchmarks/README.md``: on the intel and fr079 logs,
-    within 2 m 31 -> 53 % and 13 -> 31 %), and it is off by default because it needs a
-    known start, has only global search, and keeps a table of segments times states
-    (:data:`hallsnap.search.excursions.MAX_CELLS`).  ``window_s``, ``min_turn_rad``,
+    by :func:`hallsnap.place_excursions`.  It is what real robot logs need
+    (``benchmarks/README.md``: on the intel and fr079 logs, within 2 m 31 -> 99 % and
+    13 -> 45 %), and it is off by default because it needs a known start, has only
+    global search, keeps a table of segments times states
+    (:data:`hallsnap.search.excursions.MAX_CELLS`), and does worse on simulated walks,
+    which have no rooms (a turnaround point every metre lets a segment stop anywhere).  ``window_s``, ``min_turn_rad``,
     ``min_length_m``, ``settle_m`` and ``metric`` do not apply; ``open_end`` lifts the
     prior against ending at a turnaround point.
 
