@@ -605,6 +605,9 @@ def test_evaluate_a_real_snap_against_ground_truth(
     assert result["snapped"]["within_2m"] > 0.8
     assert result["dead reckoning"]["within_2m"] < result["snapped"]["within_2m"]
     assert "snapped: median" in printed
+    snapped_line = next(line for line in printed.splitlines() if line.startswith("snapped:"))
+    assert snapped_line.count("within 2 m") == 1  # --max-error 2 is not listed twice
+    assert "within 5 m" in snapped_line
     assert (out / "evaluation.png").read_bytes()[:4] == b"\x89PNG"
     # the TUM copy evaluates the same
     assert (

@@ -143,9 +143,9 @@ def snap_odometry(
     13 -> 45 %), and it is off by default because it needs a known start, has only
     global search, keeps a table of segments times states
     (:data:`hallsnap.search.excursions.MAX_CELLS`), and does worse on simulated walks,
-    which have no rooms (a turnaround point every metre lets a segment stop anywhere).  ``window_s``, ``min_turn_rad``,
-    ``min_length_m``, ``settle_m`` and ``metric`` do not apply; ``open_end`` lifts the
-    prior against ending at a turnaround point.
+    which have no rooms (a turnaround point every metre lets a segment stop anywhere).
+    ``window_s``, ``min_turn_rad``, ``min_length_m``, ``settle_m`` and ``metric`` do not
+    apply; ``open_end`` lifts the prior against ending at a turnaround point.
 
     The other keyword arguments go to :func:`hallsnap.segment_turns` (``window_s``,
     ``min_length_m``, ``settle_m``), :func:`hallsnap.snap` (``starts``, which may be

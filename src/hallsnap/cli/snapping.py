@@ -215,10 +215,11 @@ def _evaluate(args: argparse.Namespace) -> int:
 
             plot_eval.save_evaluation(files.path("evaluation.png"), found)
     for name, e in found.items():
+        within = {2.0: e.within_2m, 5.0: e.within_5m, e.max_error_m: e.within_max}
+        shown = ", ".join(f"within {m:g} m {100 * v:.0f} %" for m, v in sorted(within.items()))
         print(
-            f"{name}: median {e.median_m:.2f} m, 90 % within {e.p90_m:.2f} m; within 2 m "
-            f"{100 * e.within_2m:.0f} %, within 5 m {100 * e.within_5m:.0f} %, within "
-            f"{e.max_error_m:g} m {100 * e.within_max:.0f} %; coverage {100 * e.coverage:.0f} %"
+            f"{name}: median {e.median_m:.2f} m, 90 % within {e.p90_m:.2f} m; {shown}; "
+            f"coverage {100 * e.coverage:.0f} %"
         )
     print(_wrote(files))
     return 0
