@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import legs_odometry, toy_map
-from hallsnap import OdometryNoise, SnapError, walk_odometry
+from hallsnap import HallwayMap, OdometryNoise, SnapError, walk_odometry
 from hallsnap.curvature import curvature_bias, without_curvature
 
 
@@ -43,3 +43,44 @@ def test_a_log_without_long_chords_has_no_drift() -> None:
 def test_bad_tuning_is_refused(name: str, bad: float) -> None:
     with pytest.raises(SnapError, match=f"{name}: expected a positive finite value"):
         curvature_bias(toy_map("grid"), legs_odometry((0.0, 5.0)), 0.0, **{name: bad})
+
+
+SQUARE = [("A", 0, 0), ("B", 1, 0), ("C", 1, 1), ("D", 0, 1)]
+SQUARE_HALLS = [("A", "B"), ("B", "C"), ("C", "D"), ("D", "A")]
+
+
+@pytest.mark.parametrize(
+    ("walk", "hmap"),
+    [
+        (list("ABAB"), HallwayMap.from_records([("A", 0, 0), ("B", 60, 0)], [("A", "B")])),
+        (
+            list("ABCDA"),
+            HallwayMap.from_records([(k, 30 * x, 30 * y) for k, x, y in SQUARE], SQUARE_HALLS),
+        ),
+        (
+            list("ABCDABCDA"),
+            HallwayMap.from_records([(k, 40 * x, 40 * y) for k, x, y in SQUARE], SQUARE_HALLS),
+        ),
+    ],
+    ids=["back and forth", "30 m square", "40 m square twice"],
+)
+def test_a_regular_noise_free_log_has_no_drift(walk: list[str], hmap: HallwayMap) -> None:
+    # chord directions count modulo a half turn: a rate turning every chord by whole half
+    # turns fits as well as none, and must not be taken
+    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(3), start_heading_rad=0.0)
+    assert curvature_bias(hmap, odo, 0.0) == 0.0
+
+
+def test_a_map_of_many_directions_cannot_tell_a_drift() -> None:
+    angles = np.radians(np.arange(0.0, 180.0, 5.0))  # 36 directions
+    points = [("O", 0.0, 0.0)] + [
+        (f"P{k}", 20 * np.cos(a), 20 * np.sin(a)) for k, a in enumerate(angles)
+    ]
+    hmap = HallwayMap.from_records(points, [("O", f"P{k}") for k in range(angles.size)])
+    odo = walk_odometry(hmap, ["O", "P3", "O", "P20"], rng=np.random.default_rng(0))
+    assert curvature_bias(hmap, without_curvature(odo, 0.03), 0.0) == 0.0
+
+
+def test_the_rate_grid_holds_zero_whatever_its_range() -> None:
+    straight = legs_odometry((0.0, 20.0))
+    assert curvature_bias(toy_map("corridor"), straight, 0.0, max_rate_rad_per_m=0.0123) == 0.0

@@ -215,6 +215,7 @@ def test_the_cli_reports_the_excursion(
     assert main([*argv, "--out", str(out)]) == 0
     summary = _strict_json((out / "summary.json").read_text())
     assert summary["metric"] == "excursions"
+    assert summary["curvature_bias_deg_per_m"] == 0.0  # noise-free: no drift
     assert summary["intersections"] == ["A", "C", "N"]
     (away,) = summary["excursions"]
     assert (away["from"], away["to"]) == ("A~C@8", "A~C@8")
@@ -358,3 +359,16 @@ def test_readings_in_a_room_are_on_no_hallway(
     assert (again / "readings.csv").read_text() == (out / "readings.csv").read_text()
     placed = _strict_json((out / "readings.geojson").read_text())
     assert len(placed["features"]) == 3
+
+
+def test_the_drift_is_taken_out_for_each_start_heading_tried() -> None:
+    hmap = toy_map("grid")
+    walk = ["11", "12", "02", "01", "00", "10", "20", "21", "22", "12", "11"]
+    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(5), start_heading_rad=0.0)
+    drifting = Odometry(odo.t, odo.dm, odo.dr + np.radians(-2.0) * odo.dm)
+    run = snap_odometry(hmap, drifting, start_at_node(hmap, "11"), excursions=True)  # 4 ways
+    assert np.degrees(run.curvature_bias_rad_per_m) == pytest.approx(-2.0, abs=0.1)
+    assert route_ids(run) == walk
+    assert run.result.start.heading_rad == pytest.approx(0.0)
+    plain = snap_odometry(hmap, odo, start_at_node(hmap, "11", 0.0))
+    assert plain.curvature_bias_rad_per_m == 0.0

@@ -44,3 +44,23 @@ def test_a_clear_u_turn_is_still_a_u_turn() -> None:
     segs = [Segment(0, 10.0, 0.0, 0, 1, 0, 1), Segment(1, 10.0, np.radians(172.0), 1, 2, 1, 2)]
     found = snap(T_MAP, segs, start_at_node(T_MAP, "A", 0.0), method="global", metric="gaussian")
     assert [T_MAP.ids[i] for i in found.intersections] == ["A", "B", "A"]
+
+
+def test_the_gaussian_cost_charges_a_longer_run_its_wider_spread() -> None:
+    # 15 % of hM: a run 20 % too long is 1.11 of its spreads off, and log(12 / 10) wider
+    assert gaussian_cost(10.0, 0.0, 12.0, 0.0) == pytest.approx(0.5 * (2 / 1.8) ** 2 + np.log(1.2))
+    # a shorter run is not credited with its narrower spread: no cost is below 0
+    assert gaussian_cost(10.0, 0.0, 9.8, 0.0) == pytest.approx(0.5 * (0.2 / 1.47) ** 2)
+    lengths = np.linspace(0.05, 40.0, 400)
+    assert gaussian_cost(10.0, 0.3, lengths, 0.3).min() >= 0.0
+    assert gaussian_cost(0.01, 0.0, 0.01, 0.0) == 0.0
+
+
+def test_an_open_end_does_not_stop_short_at_a_node() -> None:
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 2.9, 0), ("C", 8, 0)], [("A", "B"), ("B", "C")]
+    )
+    found = snap(
+        hmap, [Segment(0, 3.0, 0.0, 0, 10, 0.0, 1.0)], start_at_node(hmap, "A", 0.0), open_end=True
+    )
+    assert [hmap.ids[i] for i in found.intersections] == ["A", "B", "C"]

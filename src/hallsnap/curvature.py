@@ -13,8 +13,12 @@ turns the most chord length onto the map's hallway directions wins.  Each chord 
 turns, less the rate times the distance driven to its middle) is to the direction of each
 hallway (either way along it), by a von Mises kernel on the doubled angle, weighted by the
 hallways' total length in that direction.  That assumes that most of the log's long chords
-run along hallways, as they do on the real logs (aces, intel, fr079: within 0.07 degrees
-per metre of a fit to the ground truth).  :func:`without_curvature` takes it out.
+run along hallways, as they do on the real logs (intel and fr079: within 0.02 degrees per
+metre of a fit to the ground truth).  A chord's direction counts modulo a half turn, so on
+a regular map a rate that turns every chord by whole half turns fits as well as the true
+one: of near-tied peaks of the fit the smallest rate wins, and a rate must fit clearly
+better than none.
+:func:`without_curvature` takes it out.
 
 Examples
 --------
@@ -34,6 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.signal import find_peaks  # type: ignore[import-untyped]
 
 from hallsnap.chords import segment_chords
 from hallsnap.errors import SnapError
@@ -49,6 +54,10 @@ RATE_STEP_RAD_PER_M = np.radians(0.01)  # ... in these steps
 KERNEL_RAD = np.radians(10.0)  # how near a hallway's direction a chord counts
 MIN_CHORD_M = 1.0  # shorter chords (turning, wobbling) do not count
 DIRECTION_STEP_RAD = np.radians(0.1)  # hallway directions closer than this are one
+MAX_DIRECTIONS = 24  # a map with more hallway directions than this cannot tell a rate
+TIE = 0.02  # peaks of the fit within this fraction of the best tie: the smallest wins ...
+MIN_GAIN = 0.2  # ... and must score this fraction better than no drift at all
+CHUNK_CHORDS = 1024  # chords scored at once (memory: rates x this)
 
 
 def curvature_bias(
@@ -76,7 +85,10 @@ def curvature_bias(
     -------
     float
         The drift: what the odometry turns per metre on its own (to take out with
-        :func:`without_curvature`); 0 if no chord is long enough to count.
+        :func:`without_curvature`).  0 if no chord is long enough to count, if the map
+        has more than ``MAX_DIRECTIONS`` hallway directions, or if no rate fits the map
+        ``MIN_GAIN`` (20 %) better than none; of the peaks of the fit within ``TIE`` (2 %)
+        of the best, the smallest rate.
 
     Raises
     ------
@@ -91,19 +103,34 @@ def curvature_bias(
         if not (np.isfinite(value) and value > 0):
             raise SnapError(f"{name}: expected a positive finite value, got {value}")
     length, course, driven = _chords(odometry, min_chord_m)
-    if not length.size:
-        return 0.0
-    rates = np.arange(
-        -max_rate_rad_per_m, max_rate_rad_per_m + RATE_STEP_RAD_PER_M / 2, RATE_STEP_RAD_PER_M
-    )
     direction, weight = _directions(hmap)
-    concentration = 1.0 / (2.0 * kernel_rad) ** 2
-    theta = heading_rad + course[None, :] - rates[:, None] * driven[None, :]
+    if not length.size or direction.size > MAX_DIRECTIONS:
+        return 0.0
+    n = int(max_rate_rad_per_m / RATE_STEP_RAD_PER_M)
+    rates = RATE_STEP_RAD_PER_M * np.arange(-n, n + 1)  # 0 exactly among them
     score = np.zeros(rates.size)
-    for h, w in zip(direction.tolist(), weight.tolist(), strict=True):
-        near = np.exp(concentration * (np.cos(2.0 * (theta - h)) - 1.0))
-        score += w * (near @ length)
-    return float(rates[int(np.argmax(score))])
+    concentration = 1.0 / (2.0 * kernel_rad) ** 2
+    for a in range(0, length.size, CHUNK_CHORDS):
+        part = slice(a, a + CHUNK_CHORDS)
+        theta = heading_rad + course[None, part] - rates[:, None] * driven[None, part]
+        for h, w in zip(direction.tolist(), weight.tolist(), strict=True):
+            near = np.exp(concentration * (np.cos(2.0 * (theta - h)) - 1.0))
+            score += w * (near @ length[part])
+    return _chosen(rates, score)
+
+
+def _chosen(rates: FloatArray, score: FloatArray) -> float:
+    """The best peak of the fit: of near-ties, the smallest rate; 0 unless it beats 0 clearly.
+
+    A chord's direction counts modulo a half turn, so on a regular map a noise-free log
+    fits as well at a rate that turns each chord by whole half turns as at 0.
+    """
+    peaks, _ = find_peaks(np.r_[-np.inf, score, -np.inf])
+    peaks = peaks - 1  # the rates where the score has a local maximum (plateaus: the middle)
+    good = peaks[score[peaks] >= (1.0 - TIE) * score.max()]
+    best = int(good[np.argmin(np.abs(rates[good]))])
+    at_zero = float(score[int(np.argmin(np.abs(rates)))])
+    return float(rates[best]) if score[best] > (1.0 + MIN_GAIN) * at_zero else 0.0
 
 
 def without_curvature(odometry: Odometry, rate_rad_per_m: float) -> Odometry:

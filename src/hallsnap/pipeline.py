@@ -127,7 +127,7 @@ def snap_odometry(
     an intersection competes with turning back a few metres before it (grid walks with
     U-turns: 150 of 150 right without, 135 with), and a reversal wherever the distance
     fits hides motion-scale error from ``--calibrate``.  On the real intel and fr079 logs,
-    which turn back in corridors, it helps (within 2 m: 31 -> 36 %, 13 -> 15 %).
+    which turn back in corridors, it helps (within 2 m: 32 -> 36 %, 13 -> 14 %).
 
     With ``excursions``, the device may leave the map (into rooms) and come back
     (:mod:`hallsnap.search.excursions`): the log is cut into chords of its dead-reckoned
@@ -135,9 +135,10 @@ def snap_odometry(
     global search onto the map with a turnaround point every ``turnaround_spacing_m``
     (default ``EXCURSION_SPACING_M``, 1 m), where an excursion can land and the device
     can turn back.  Before that, the odometry's heading drift per metre driven is read off
-    the map's hallway directions and taken out (:mod:`hallsnap.curvature`; only when all
-    ``starts`` have one heading; :attr:`PathMatch.curvature_bias_rad_per_m`), since an
-    excursion carries the dead reckoning's heading through a room.  Its samples are placed
+    the map's hallway directions and taken out (:mod:`hallsnap.curvature`, for each start
+    heading, the best snap kept; :attr:`PathMatch.curvature_bias_rad_per_m`), since an
+    excursion carries the dead reckoning's heading through a room; the segments'
+    ``dR``, and the corrections, are those of the log so straightened.  Its samples are placed
     by :func:`hallsnap.place_excursions`.  It is what real robot logs need
     (``benchmarks/README.md``: on the intel and fr079 logs, within 2 m 31 -> 99 % and
     13 -> 45 %), and it is off by default because it needs a known start, has only
@@ -235,16 +236,22 @@ def _snap_with_excursions(
         raise SnapError(f"excursions: expected method 'global' (the only one), got {name!r}")
     on = hmap.with_turnaround_points(spacing_m=spacing_m)
     anchored = anchor_starts(on, starts) or ()
-    headings = {s.heading_rad for s in anchored}
-    rate = curvature_bias(hmap, odometry, headings.pop()) if len(headings) == 1 else 0.0
-    straight = without_curvature(odometry, rate)
-    result = snap_excursions(
-        on,
-        segment_chords(straight),
-        anchored,
-        straight_tolerance_deg=straight_tolerance_deg,
-        open_end=open_end,
-    )
+    best: tuple[SnapResult, Odometry, float] | None = None
+    for heading in dict.fromkeys(s.heading_rad for s in anchored):  # in order, once each
+        rate = curvature_bias(hmap, odometry, heading)
+        straight = without_curvature(odometry, rate)
+        result = snap_excursions(
+            on,
+            segment_chords(straight),
+            [s for s in anchored if s.heading_rad == heading],
+            straight_tolerance_deg=straight_tolerance_deg,
+            open_end=open_end,
+        )
+        if best is None or result.score < best[0].score:
+            best = result, straight, rate
+    if best is None:
+        raise SnapError("starts: expected at least one start, got none")
+    result, straight, rate = best
     path = place_excursions(on, straight, result)
     pieces = tuple(s.segment for s in result.segments)
     return PathMatch(odometry, pieces, result, path, on, rate)
@@ -299,7 +306,7 @@ def route_alternatives(
     >>> found = route_alternatives(run, starts, 2)
     >>> [([run.hmap.ids[s.nodes[-1]] for s in r.segments], round(r.confidence, 2))
     ...  for r in found]
-    [(['B', 'C'], 0.9), (['B', 'B~C@8'], 0.1)]
+    [(['B', 'C'], 0.92), (['B', 'B~C@8'], 0.08)]
     """
     width = beam_width or max(20, 4 * n)
     ranked = alternatives(

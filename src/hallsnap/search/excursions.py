@@ -466,7 +466,9 @@ def _renumbered(piece: SnappedSegment, index: int) -> SnappedSegment:
 def _first_per(group: IntArray, value: FloatArray, size: int) -> IntArray:
     """For each value of ``group`` (below ``size``), the entry of least ``value``.
 
-    Of equal values, the first entry; in order of ``group``.
+    Of equal values, the first entry; in order of ``group``.  ``group`` must be in
+    ``[0, size)`` and ``value`` free of NaN (the search's are: costs are sums of finite
+    terms and infinity).
     """
     best = np.full(size, np.inf)
     np.minimum.at(best, group, value)

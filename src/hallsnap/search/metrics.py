@@ -100,13 +100,16 @@ def gaussian_cost(
     The spreads are 15 % of ``hM`` and 0.35 rad; ``U_TURN_COST`` is 2.  The negative
     log-likelihood of Gaussian corrections, so that a path's total is its negative
     log-likelihood and the global optimum is the most likely walk.  Since the motion's
-    spread grows with the run's length, that includes ``log(hM / dM)`` (its normaliser,
-    less the same for every candidate of the segment, so that a perfect match costs 0;
-    ``dM`` at least ``MIN_LENGTH_M``): without it a longer run fits a segment more cheaply
-    than it should.  At the paper's noise, 300 walks of the robustness study (seed 1),
-    that term takes the global search at raw level from 77.3 % to 82.3 % on an 8 x 8 grid,
-    85.7 % to 86.3 % on the office map and 78.3 % to 80.3 % on the corridors map (segment
-    level: 92.7 % on the grid either way, office and corridors 98.3 % to 98.7 %).
+    spread grows with the run's length, that includes ``log(hM / dM)`` for a run longer
+    than the segment (its normaliser, less the same for every candidate of the segment;
+    both at least ``MIN_LENGTH_M``): without it a longer run fits a segment more cheaply
+    than it should.  For a shorter run the term is left out, so that no cost is below 0,
+    a perfect match costs 0, and an open end (which compares a longer run as stopping
+    where the device did) does not lose to a run that stops a little short.  At the
+    paper's noise, 300 walks of the robustness study (seed 1), that term takes the global
+    search at raw level from 77.3 % to 81.0 % on an 8 x 8 grid, 85.7 % to 86.0 % on the
+    office map and 78.3 % to 79.3 % on the corridors map (segment level: 92.7 % on the
+    grid either way, office and corridors 98.3 % to 98.7 %).
     Unlike the paper's similarity, which grows linearly, one large correction costs more
     than several small ones: a wrong turn that fits its own segment a little better but
     forces large corrections later loses.
@@ -116,7 +119,8 @@ def gaussian_cost(
     ``exp(-2)`` as often.  A 90-degree turn read 45 degrees too far is then taken for the
     turn, not for a U-turn, the most common wrong snap.  On the study's walks at the
     paper's noise (``benchmarks/search_accuracy.py``) it raises the global search from
-    85.7 % to 90.7 % on an 8 x 8 grid and from 97.7 % to 98.7 % on the office map; the most
+    85.7 % to 90.7 % on an 8 x 8 grid and from 97.7 % to 98.7 % on the office map (99.0 %
+    with the normaliser); the most
     probable walk under the study's exact noise model scores 91.3 %
     (``benchmarks/bayes_ceiling.py``).
 
@@ -133,8 +137,8 @@ def gaussian_cost(
     motion = (dm - hm) / (hm * MOTION_SIGMA)
     rotation = wrap_angle(dr - hr) / ROTATION_SIGMA_RAD
     u_turn = np.abs(wrap_angle(hr)) >= U_TURN_MIN_RAD
-    spread = np.log(hm / np.maximum(np.abs(dm), MIN_LENGTH_M))  # the spread grows with hM
-    cost = 0.5 * (motion**2 + rotation**2) + spread + U_TURN_COST * u_turn
+    wider = np.log(np.maximum(hm, MIN_LENGTH_M) / np.maximum(np.abs(dm), MIN_LENGTH_M))
+    cost = 0.5 * (motion**2 + rotation**2) + np.maximum(wider, 0.0) + U_TURN_COST * u_turn
     return np.asarray(cost, dtype=np.float64)
 
 
