@@ -372,3 +372,18 @@ def test_the_drift_is_taken_out_for_each_start_heading_tried() -> None:
     assert run.result.start.heading_rad == pytest.approx(0.0)
     plain = snap_odometry(hmap, odo, start_at_node(hmap, "11", 0.0))
     assert plain.curvature_bias_rad_per_m == 0.0
+
+
+def test_the_cli_says_what_drift_it_took_out(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    hmap = toy_map("grid")
+    walk = ["11", "12", "02", "01", "00", "10", "20", "21", "22", "12", "11"]
+    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(5), start_heading_rad=0.0)
+    write_map_json(tmp_path / "map.json", hmap)
+    write_odometry_csv(tmp_path / "odo.csv", Odometry(odo.t, odo.dm, odo.dr - 0.03 * odo.dm))
+    argv = ["snap", str(tmp_path / "map.json"), str(tmp_path / "odo.csv"), "--start", "11"]
+    assert main([*argv, "--excursions", "--no-plot", "--out", str(tmp_path / "out")]) == 0
+    assert "odometry drift taken out: 1.72 deg/m to the right" in capsys.readouterr().out
+    summary = _strict_json((tmp_path / "out" / "summary.json").read_text())
+    assert summary["curvature_bias_deg_per_m"] == pytest.approx(-1.72, abs=0.01)

@@ -352,9 +352,17 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
             f"{hmap.name or 'the map'} ({r.method}, {r.metric})",
             f"path: {route}",
             f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
-            f"rotation {rotation:.1f} deg",
+            f"rotation {rotation:.1f} deg" + _drift_note(match.curvature_bias_rad_per_m),
         ]
     )
+
+
+def _drift_note(rate_rad_per_m: float) -> str:
+    """The heading drift per metre taken out of the log, if any (``--excursions``)."""
+    if rate_rad_per_m == 0.0:
+        return ""
+    side = "left" if rate_rad_per_m > 0 else "right"
+    return f"; odometry drift taken out: {abs(np.degrees(rate_rad_per_m)):.2f} deg/m to the {side}"
 
 
 def _describe_located(hmap: HallwayMap, found: LocatedReadings, units: str | None) -> str:
