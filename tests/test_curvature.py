@@ -84,3 +84,29 @@ def test_a_map_of_many_directions_cannot_tell_a_drift() -> None:
 def test_the_rate_grid_holds_zero_whatever_its_range() -> None:
     straight = legs_odometry((0.0, 20.0))
     assert curvature_bias(toy_map("corridor"), straight, 0.0, max_rate_rad_per_m=0.0123) == 0.0
+
+
+def test_a_map_traced_a_little_off_axis_still_tells_the_drift() -> None:
+    # hand-marked maps are a few tenths of a degree off their axes (aces: 11 directions)
+    hmap = toy_map("grid")
+    shaken = HallwayMap(
+        hmap.ids,
+        hmap.xy_m + np.random.default_rng(1).normal(0, 0.15, hmap.xy_m.shape),
+        hmap.hallways,
+    )
+    walk = ["00", "01", "02", "12", "11", "10", "20", "21", "22", "12", "02", "01", "00"]
+    odo = walk_odometry(shaken, walk, rng=np.random.default_rng(2), start_heading_rad=0.0)
+    heading = float(np.arctan2(*(shaken.xy_m[1] - shaken.xy_m[0])[::-1]))
+    found = curvature_bias(shaken, without_curvature(odo, np.radians(-2.0)), heading)
+    assert np.degrees(found) == pytest.approx(2.0, abs=0.15)
+
+
+def test_a_heading_that_is_not_a_number_is_refused() -> None:
+    with pytest.raises(SnapError, match="heading_rad: expected a finite heading"):
+        curvature_bias(toy_map("grid"), legs_odometry((0.0, 5.0)), float("nan"))
+
+
+def test_the_rate_grid_reaches_its_end() -> None:
+    bent = without_curvature(legs_odometry((0.0, 40.0)), np.radians(-5.0))
+    found = curvature_bias(toy_map("corridor"), bent, 0.0, max_rate_rad_per_m=np.radians(5.0))
+    assert np.degrees(found) == pytest.approx(5.0, abs=0.02)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 from pathlib import Path
@@ -387,3 +388,20 @@ def test_the_cli_says_what_drift_it_took_out(
     assert "odometry drift taken out: 1.72 deg/m to the right" in capsys.readouterr().out
     summary = _strict_json((tmp_path / "out" / "summary.json").read_text())
     assert summary["curvature_bias_deg_per_m"] == pytest.approx(-1.72, abs=0.01)
+
+
+def test_starts_a_whole_turn_apart_are_one_heading(monkeypatch: pytest.MonkeyPatch) -> None:
+    import hallsnap.pipeline as pipeline
+
+    calls: list[float] = []
+    real = pipeline.curvature_bias
+
+    def counted(*args: Any, **kwargs: Any) -> float:
+        calls.append(args[2])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "curvature_bias", counted)
+    (start,) = start_at_node(CORRIDOR, "A", 0.0)
+    turned = dataclasses.replace(start, heading_rad=2 * np.pi)
+    snap_odometry(CORRIDOR, _room_visit(), [start, turned], excursions=True)
+    assert calls == [0.0]

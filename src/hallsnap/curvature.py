@@ -53,8 +53,8 @@ MAX_RATE_RAD_PER_M = np.radians(6.0)  # the rates tried: up to this either way .
 RATE_STEP_RAD_PER_M = np.radians(0.01)  # ... in these steps
 KERNEL_RAD = np.radians(10.0)  # how near a hallway's direction a chord counts
 MIN_CHORD_M = 1.0  # shorter chords (turning, wobbling) do not count
-DIRECTION_STEP_RAD = np.radians(0.1)  # hallway directions closer than this are one
-MAX_DIRECTIONS = 24  # a map with more hallway directions than this cannot tell a rate
+DIRECTION_STEP_RAD = np.radians(1.0)  # hallway directions closer than this are one
+FLAT = 0.5  # a map whose hallways serve every direction this evenly cannot tell a rate
 TIE = 0.02  # peaks of the fit within this fraction of the best tie: the smallest wins ...
 MIN_GAIN = 0.2  # ... and must score this fraction better than no drift at all
 CHUNK_CHORDS = 1024  # chords scored at once (memory: rates x this)
@@ -85,15 +85,15 @@ def curvature_bias(
     -------
     float
         The drift: what the odometry turns per metre on its own (to take out with
-        :func:`without_curvature`).  0 if no chord is long enough to count, if the map
-        has more than ``MAX_DIRECTIONS`` hallway directions, or if no rate fits the map
+        :func:`without_curvature`).  0 if no chord is long enough to count, if the map's
+        hallways point every way (at the kernel's scale), or if no rate fits the map
         ``MIN_GAIN`` (20 %) better than none; of the peaks of the fit within ``TIE`` (2 %)
         of the best, the smallest rate.
 
     Raises
     ------
     SnapError
-        If a tuning value is not positive and finite.
+        If a tuning value is not positive and finite, or the heading not finite.
     """
     for name, value in (
         ("max_rate_rad_per_m", max_rate_rad_per_m),
@@ -102,14 +102,16 @@ def curvature_bias(
     ):
         if not (np.isfinite(value) and value > 0):
             raise SnapError(f"{name}: expected a positive finite value, got {value}")
+    if not np.isfinite(heading_rad):
+        raise SnapError(f"heading_rad: expected a finite heading, got {heading_rad}")
     length, course, driven = _chords(odometry, min_chord_m)
     direction, weight = _directions(hmap)
-    if not length.size or direction.size > MAX_DIRECTIONS:
+    concentration = 1.0 / (2.0 * kernel_rad) ** 2
+    if not length.size or _spread_out(direction, weight, concentration):
         return 0.0
-    n = int(max_rate_rad_per_m / RATE_STEP_RAD_PER_M)
+    n = int(np.floor(max_rate_rad_per_m / RATE_STEP_RAD_PER_M + 1e-9))
     rates = RATE_STEP_RAD_PER_M * np.arange(-n, n + 1)  # 0 exactly among them
     score = np.zeros(rates.size)
-    concentration = 1.0 / (2.0 * kernel_rad) ** 2
     for a in range(0, length.size, CHUNK_CHORDS):
         part = slice(a, a + CHUNK_CHORDS)
         theta = heading_rad + course[None, part] - rates[:, None] * driven[None, part]
@@ -125,6 +127,8 @@ def _chosen(rates: FloatArray, score: FloatArray) -> float:
     A chord's direction counts modulo a half turn, so on a regular map a noise-free log
     fits as well at a rate that turns each chord by whole half turns as at 0.
     """
+    if not np.isfinite(score).all():
+        return 0.0
     peaks, _ = find_peaks(np.r_[-np.inf, score, -np.inf])
     peaks = peaks - 1  # the rates where the score has a local maximum (plateaus: the middle)
     good = peaks[score[peaks] >= (1.0 - TIE) * score.max()]
@@ -157,6 +161,19 @@ def _chords(odometry: Odometry, min_chord_m: float) -> tuple[FloatArray, FloatAr
     middle = np.array([0.5 * (driven[s.i_start] + driven[s.i_end]) for s in segments])
     keep = length >= min_chord_m
     return length[keep], course[keep], middle[keep]
+
+
+def _spread_out(direction: FloatArray, weight: FloatArray, concentration: float) -> bool:
+    """Whether the map's hallways point every way, at the kernel's scale.
+
+    Then every chord is near some hallway whatever the rate, and the fit cannot tell one:
+    the hallway length near the least-served direction is over ``FLAT`` of that near the
+    best-served one.
+    """
+    phi = np.radians(np.arange(0.0, 180.0, 1.0))
+    density = np.exp(concentration * (np.cos(2.0 * (phi[:, None] - direction[None, :])) - 1.0))
+    served = density @ weight
+    return bool(served.min() > FLAT * served.max())
 
 
 def _directions(hmap: HallwayMap) -> tuple[FloatArray, FloatArray]:

@@ -34,6 +34,7 @@ from hallsnap.corridors import merge_length_m, turn_threshold_rad
 from hallsnap.curvature import curvature_bias, without_curvature
 from hallsnap.errors import SnapError
 from hallsnap.excursion_path import place_excursions
+from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
@@ -135,12 +136,13 @@ def snap_odometry(
     global search onto the map with a turnaround point every ``turnaround_spacing_m``
     (default ``EXCURSION_SPACING_M``, 1 m), where an excursion can land and the device
     can turn back.  Before that, the odometry's heading drift per metre driven is read off
-    the map's hallway directions and taken out (:mod:`hallsnap.curvature`, for each start
-    heading, the best snap kept; :attr:`PathMatch.curvature_bias_rad_per_m`), since an
-    excursion carries the dead reckoning's heading through a room; the segments'
-    ``dR``, and the corrections, are those of the log so straightened.  Its samples are placed
-    by :func:`hallsnap.place_excursions`.  It is what real robot logs need
-    (``benchmarks/README.md``: on the intel and fr079 logs, within 2 m 31 -> 99 % and
+    the map's hallway directions and taken out (:mod:`hallsnap.curvature`), since an
+    excursion carries the dead reckoning's heading through a room: for each start
+    heading (each costs a search; the best snap is kept, and its rate is
+    :attr:`PathMatch.curvature_bias_rad_per_m`).  The segments' ``dR``, and the
+    corrections, are those of the log so straightened.  Its samples are placed by
+    :func:`hallsnap.place_excursions`.  It is what real robot logs need
+    (``benchmarks/README.md``: on the intel and fr079 logs, within 2 m 32 -> 99 % and
     13 -> 45 %), and it is off by default because it needs a known start, has only
     global search, keeps a table of segments times states
     (:data:`hallsnap.search.excursions.MAX_CELLS`), and does worse on simulated walks,
@@ -237,13 +239,14 @@ def _snap_with_excursions(
     on = hmap.with_turnaround_points(spacing_m=spacing_m)
     anchored = anchor_starts(on, starts) or ()
     best: tuple[SnapResult, Odometry, float] | None = None
-    for heading in dict.fromkeys(s.heading_rad for s in anchored):  # in order, once each
-        rate = curvature_bias(hmap, odometry, heading)
+    ways = [round(float(wrap_angle(s.heading_rad)), 9) for s in anchored]
+    for way in dict.fromkeys(ways):  # each heading once, in order
+        rate = curvature_bias(hmap, odometry, way)
         straight = without_curvature(odometry, rate)
         result = snap_excursions(
             on,
             segment_chords(straight),
-            [s for s in anchored if s.heading_rad == heading],
+            [s for s, w in zip(anchored, ways, strict=True) if w == way],
             straight_tolerance_deg=straight_tolerance_deg,
             open_end=open_end,
         )
