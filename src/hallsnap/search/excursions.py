@@ -55,12 +55,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage  # type: ignore[import-untyped]
 
 from hallsnap.arrays import concat_ranges
 from hallsnap.errors import SnapError
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap, Moves
+from hallsnap.nearest import NearestPoint
 from hallsnap.search.metrics import U_TURN_COST, U_TURN_MIN_RAD
 from hallsnap.search.result import SnappedSegment, SnapResult
 from hallsnap.search.start import Start
@@ -88,9 +88,6 @@ LENGTH_SIGMA = 0.15  # ... or this fraction of the segment
 TURN_SIGMA_RAD = 0.35  # a run's turn error spread
 PRUNE_MARGIN = 30.0  # runs from points, and excursions, only from states this near the best
 MAX_CELLS = 15_000_000  # chords x (states + points) the search keeps (17-25 bytes each)
-RASTER_CELL_M = 0.25  # resolution of the nearest-point lookup for landings
-RASTER_CELLS = 4_000_000  # ... coarsened so that it has at most this many cells
-RASTER_MARGIN_M = 10.0  # ... around the map's points
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -231,7 +228,7 @@ class _Lattice:
     course: FloatArray  # the direction of every chord, from heading 0
     vertex: FloatArray  # (K + 1, 2): where every chord starts, and the last one ends
     travel: FloatArray  # (K + 1,): the chords' lengths, summed
-    nearest: _NearestPoint
+    nearest: NearestPoint
     kind_prior: FloatArray  # the U-turn prior of every kind of run
 
     @classmethod
@@ -258,7 +255,7 @@ class _Lattice:
             course,
             np.vstack([np.zeros((1, 2)), np.cumsum(step, axis=0)]),
             np.r_[0.0, np.cumsum(length)],
-            _NearestPoint.of(hmap.xy_m),
+            NearestPoint.of(hmap.xy_m),
             _u_turn_prior(space.kind_hr_rad),
         )
 
@@ -519,41 +516,3 @@ class _Rows:
         self.back_kind[row, at] = kind
         self.back_a[row, at] = a
         self.back_b[row, at] = b
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class _NearestPoint:
-    """The map point nearest any position, looked up in a raster of the map's area."""
-
-    low: FloatArray
-    cell_m: float
-    point: IntArray  # (nx, ny): the point nearest each cell
-    xy_m: FloatArray
-
-    @classmethod
-    def of(cls, xy_m: FloatArray) -> _NearestPoint:
-        low = xy_m.min(axis=0) - RASTER_MARGIN_M
-        size = xy_m.max(axis=0) + RASTER_MARGIN_M - low
-        cell = max(RASTER_CELL_M, float(np.sqrt(np.prod(size) / RASTER_CELLS)))
-        shape = np.maximum(np.ceil(size / cell).astype(np.int64), 1)
-        ij = np.minimum(((xy_m - low) / cell).astype(np.int64), shape - 1)
-        seed = np.full(tuple(shape), -1, dtype=np.int64)
-        off_centre = np.hypot(*(xy_m - low - (ij + 0.5) * cell).T)
-        last_wins = np.argsort(-off_centre, kind="stable")  # in a shared cell, the nearest
-        seed[ij[last_wins, 0], ij[last_wins, 1]] = last_wins
-        near = ndimage.distance_transform_edt(
-            seed < 0, return_distances=False, return_indices=True
-        )
-        return cls(low, cell, seed[near[0], near[1]], xy_m)
-
-    def __call__(self, xy: FloatArray) -> tuple[IntArray, FloatArray]:
-        """The point nearest each of ``xy``, and its distance.
-
-        Looked up by the raster cell ``xy`` is in, so it may be farther than the nearest
-        point by up to two cell diagonals (0.7 m with 0.25 m cells; 0.5 m seen on the
-        fr079 map); of points sharing a cell, the one nearest its centre.
-        """
-        shape = np.array(self.point.shape)
-        ij = np.clip(np.floor((xy - self.low) / self.cell_m).astype(np.int64), 0, shape - 1)
-        point = self.point[ij[:, 0], ij[:, 1]]
-        return point, np.hypot(*(self.xy_m[point] - xy).T)
