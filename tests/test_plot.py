@@ -71,3 +71,20 @@ def test_the_noise_picture_is_a_png(tmp_path: Path) -> None:
     p = tmp_path / "n.png"
     plot.save_noise(p, t, np.r_[np.zeros(9), 0.5], np.zeros(10), np.r_[[False] * 9, True])
     assert p.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_report_draws_excursions_and_the_drift_free_dead_reckoning() -> None:
+    import matplotlib.pyplot as plt
+
+    from hallsnap import Odometry
+
+    hmap = toy_map("grid")
+    walk = ["11", "12", "02", "01", "00", "10", "20", "21", "22", "12", "11"]
+    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(5), start_heading_rad=0.0)
+    drifting = Odometry(odo.t, odo.dm, odo.dr - 0.03 * odo.dm)
+    run = snap_odometry(hmap, drifting, start_at_node(hmap, "11", 0.0), excursions=True)
+    _, ax = plt.subplots()
+    plot.plot_report(hmap, run, ax)
+    labels = {line.get_label() for line in ax.get_lines()}
+    assert "dead reckoning less its drift (1.72 deg/m to the right)" in labels
+    plt.close("all")

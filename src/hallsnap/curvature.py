@@ -45,7 +45,7 @@ from hallsnap.errors import SnapError
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 
-__all__ = ["curvature_bias", "without_curvature"]
+__all__ = ["curvature_bias", "describe_rate", "without_curvature"]
 
 FloatArray = NDArray[np.float64]
 
@@ -147,6 +147,18 @@ def without_curvature(odometry: Odometry, rate_rad_per_m: float) -> Odometry:
     [0.0, 0.0, 0.0]
     """
     return Odometry(odometry.t, odometry.dm, odometry.dr - rate_rad_per_m * odometry.dm)
+
+
+def describe_rate(rate_rad_per_m: float) -> str:
+    """A drift per metre in words.
+
+    Examples
+    --------
+    >>> describe_rate(np.radians(-3.14))
+    '3.14 deg/m to the right'
+    """
+    side = "left" if rate_rad_per_m > 0 else "right"
+    return f"{abs(np.degrees(rate_rad_per_m)):.2f} deg/m to the {side}"
 
 
 def _chords(odometry: Odometry, min_chord_m: float) -> tuple[FloatArray, FloatArray, FloatArray]:

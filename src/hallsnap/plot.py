@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hallsnap.curvature import describe_rate, without_curvature
 from hallsnap.errors import MissingExtraError
 from hallsnap.locate import Located, hallway_profile
 from hallsnap.map import HallwayMap
@@ -43,6 +44,7 @@ __all__ = [
 
 MAX_POINTS = 20_000
 RAW_COLOUR, PATH_COLOUR, MAP_COLOUR = "#d62728", "#2ca02c", "#b0b0b0"
+DRIFT_FREE_COLOUR = "#ff9896"  # the dead reckoning with its drift per metre taken out
 DOUBT_COLOUR = "#d62728"
 
 
@@ -177,6 +179,13 @@ def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> A
         float(start.xy_m[0]), float(start.xy_m[1]), start.heading_rad
     )
     plot_trajectory(x, y, ax, color=RAW_COLOUR, linewidth=1, label="dead reckoning", zorder=3)
+    rate = match.curvature_bias_rad_per_m
+    if rate:
+        x, y, _ = without_curvature(match.odometry, rate).dead_reckon(
+            float(start.xy_m[0]), float(start.xy_m[1]), start.heading_rad
+        )
+        label = f"dead reckoning less its drift ({describe_rate(rate)})"
+        plot_trajectory(x, y, ax, color=DRIFT_FREE_COLOUR, linewidth=0.8, label=label)
     on, off = _on_and_off_map(match)
     ax.plot(on[:, 0], on[:, 1], color=PATH_COLOUR, linewidth=2.5, label="snapped path", zorder=4)
     if off.size:

@@ -23,6 +23,7 @@ from hallsnap.cli.common import (
     _wrote,
 )
 from hallsnap.cli.parser import BEAM_WIDTH, WINDOW_S, _parser
+from hallsnap.curvature import describe_rate
 from hallsnap.errors import HallsnapError
 from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
@@ -359,10 +360,7 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
 
 def _drift_note(rate_rad_per_m: float) -> str:
     """The heading drift per metre taken out of the log, if any (``--excursions``)."""
-    if rate_rad_per_m == 0.0:
-        return ""
-    side = "left" if rate_rad_per_m > 0 else "right"
-    return f"; odometry drift taken out: {abs(np.degrees(rate_rad_per_m)):.2f} deg/m to the {side}"
+    return f"; odometry drift taken out: {describe_rate(rate_rad_per_m)}" if rate_rad_per_m else ""
 
 
 def _describe_located(hmap: HallwayMap, found: LocatedReadings, units: str | None) -> str:
