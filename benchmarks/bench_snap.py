@@ -362,6 +362,9 @@ def main(argv: list[str] | None = None) -> int:
     print("hallsnap snap said:\n  " + cli_text.strip().replace("\n", "\n  ") + "\n")
     print(f"(a) numpy.loadtxt                {_fmt(t_load)}")
     print(f"(b) hallsnap.cli.main snap       {_fmt(t_cli)}")
+    # later runs find matplotlib imported (by the stage breakdown's save_report), so their
+    # report worker, forked from this process, does not import it again
+    print(f"    its first run (cold: the report worker imports matplotlib): {t_cli[0]:.3f} s")
     if t_sub:
         print(f"(c) python -m hallsnap snap      {_fmt(t_sub)}")
     ratio_best = min(t_cli) / min(t_load)

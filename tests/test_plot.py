@@ -88,3 +88,33 @@ def test_the_report_draws_excursions_and_the_drift_free_dead_reckoning() -> None
     labels = {line.get_label() for line in ax.get_lines()}
     assert "dead reckoning less its drift (1.72 deg/m to the right)" in labels
     plt.close("all")
+
+
+@pytest.mark.parametrize("n", [2, 19_999, 20_001, 70_000, 131_072])
+def test_the_thinned_dead_reckoning_is_the_dead_reckoning_thinned(n: int) -> None:
+    from hallsnap import Odometry
+    from hallsnap.plot import _thinned_dead_reckoning
+
+    rng = np.random.default_rng(n)
+    odo = Odometry(np.arange(n) * 0.05, rng.normal(0.05, 0.02, n), rng.normal(0, 0.05, n))
+    x, y, _ = odo.dead_reckon(1.5, -2.0, 0.7)
+    step = max(1, int(np.ceil(n / plot.MAX_POINTS)))
+    tx, ty = _thinned_dead_reckoning(odo, 1.5, -2.0, 0.7)
+    assert np.array_equal(tx, x[::step])
+    assert np.array_equal(ty, y[::step])
+
+
+def test_the_report_is_laid_out_as_savefig_would(tmp_path: Path, match) -> None:  # type: ignore[no-untyped-def]
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    hmap, run = match
+    plot.save_report(tmp_path / "once.png", hmap, run)
+    fig = Figure(figsize=(8, 9), layout="constrained")  # laid out by savefig itself
+    top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
+    plot.plot_report(hmap, run, top)
+    plot.plot_corrections(run, bottom)
+    FigureCanvasAgg(fig)
+    fig.savefig(tmp_path / "twice.png", format="png", dpi=plot.REPORT_DPI)
+    image = mpl.image.imread
+    assert np.array_equal(image(tmp_path / "once.png"), image(tmp_path / "twice.png"))

@@ -131,3 +131,58 @@ def test_the_running_sums_are_those_of_track_of() -> None:
     fast, plain = _track(odo), Track.of(odo)
     for name in ("t", "heading", "travelled", "distance", "weight_sum", "weighted_heading_sum"):
         assert np.array_equal(getattr(fast, name), getattr(plain, name)), name
+
+
+def test_the_running_sums_are_those_of_track_of_when_the_log_never_backs_up() -> None:
+    from hallsnap.segment import _track
+    from hallsnap.turns import Track
+
+    rng = np.random.default_rng(4)
+    dm = np.abs(rng.normal(0.05, 0.02, 300))
+    for forward in (dm, np.where(dm < 0.04, -0.0, dm)):  # -0.0 counts as backing up
+        odo = Odometry(np.arange(300) * 0.05, forward, rng.normal(0, 0.05, 300))
+        fast, plain = _track(odo), Track.of(odo)
+        for name in ("heading", "travelled", "distance", "weight_sum", "weighted_heading_sum"):
+            assert np.array_equal(getattr(fast, name), getattr(plain, name)), name
+        assert np.array_equal(np.signbit(fast.travelled), np.signbit(plain.travelled))
+
+
+@pytest.mark.parametrize("offset_s", [-3.0, -0.75, -0.025, 0.0, 0.05, 0.75, 3.0, 1e6])
+def test_counts_are_those_of_searchsorted_on_any_times(offset_s: float) -> None:
+    from hallsnap.turns import Counts, count_at_or_before
+
+    rng = np.random.default_rng(5)
+    steady = np.arange(400) * 0.05
+    logs = [
+        steady,
+        np.round(steady + rng.normal(0, 0.004, 400), 3),  # jitter, with ties
+        np.concatenate([steady[:200], 100 + steady[200:]]),  # a gap
+        np.cumsum(rng.exponential(0.05, 400)),  # no steady rate
+        np.zeros(5),  # no step at all
+        steady[:2],
+    ]
+    for t in logs:
+        t = np.sort(t)
+        expected = np.searchsorted(t, t + offset_s, side="right")
+        assert np.array_equal(count_at_or_before(t, offset_s), expected)
+        assert np.array_equal(Counts.of(t, offset_s).at(np.arange(t.size)), expected)
+
+
+def test_turns_found_are_those_of_windowed_rotation_runs() -> None:
+    from hallsnap.turns import Track, _find_turns, _windowed, windowed
+
+    rng = np.random.default_rng(6)
+    t = np.arange(3000) * 0.05
+    dr = np.repeat(rng.choice([-0.12, 0.0, 0.0, 0.12], 300), 10) + rng.normal(0, 0.01, 3000)
+    track = Track.of(Odometry(t, np.full(3000, 0.05), dr))
+    rotation, lo, hi = windowed(track, 1.5)
+    turns = _find_turns(*_windowed(track, 1.5), 0.4)
+    level = np.where(np.abs(rotation) >= 0.4, np.sign(rotation), 0.0)
+    change = np.flatnonzero(np.diff(level)) + 1
+    runs = [(a, b) for a, b in zip([0, *change], [*change, t.size], strict=True) if level[a] != 0]
+    assert len(turns) == len(runs) > 5
+    for turn, (a, b) in zip(turns, runs, strict=True):
+        magnitude = np.abs(rotation[a:b])
+        top = a + np.flatnonzero(magnitude >= magnitude.max() * (1 - 1e-9))
+        assert (turn.lo, turn.hi, turn.strength) == (lo[a], hi[b - 1], magnitude.max())
+        assert turn.peak == top[top.size // 2]

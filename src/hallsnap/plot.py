@@ -19,6 +19,7 @@ from hallsnap.errors import MissingExtraError
 from hallsnap.locate import Located, hallway_profile
 from hallsnap.map import HallwayMap
 from hallsnap.noise import noise_of
+from hallsnap.odometry import Odometry
 from hallsnap.pipeline import PathMatch
 
 if TYPE_CHECKING:
@@ -43,6 +44,7 @@ __all__ = [
 ]
 
 MAX_POINTS = 20_000
+REPORT_DPI = 110
 RAW_COLOUR, PATH_COLOUR, MAP_COLOUR = "#d62728", "#2ca02c", "#b0b0b0"
 DRIFT_FREE_COLOUR = "#ff9896"  # the dead reckoning with its drift per metre taken out
 DOUBT_COLOUR = "#d62728"
@@ -56,16 +58,35 @@ def _new_axes() -> Axes:
     return plt.subplots()[1]
 
 
-def _new_figure(what: str, figsize: tuple[float, float]) -> Any:
+def _new_figure(what: str, figsize: tuple[float, float], dpi: float | None = None) -> Any:
     """A Figure with constrained layout, made without pyplot (nothing global changes).
 
-    Without matplotlib, a clear error that ``what`` needs the ``plot`` extra.
+    Without matplotlib, a clear error that ``what`` needs the ``plot`` extra.  ``dpi``:
+    the figure's resolution (matplotlib's default if None).
     """
     try:
         from matplotlib.figure import Figure
     except ImportError as err:
         raise MissingExtraError(f"{what} needs matplotlib: pip install 'hallsnap[plot]'") from err
-    return Figure(figsize=figsize, layout="constrained")
+    return Figure(figsize=figsize, dpi=dpi, layout="constrained")
+
+
+def _lay_out_once(fig: Any) -> None:
+    """Run the figure's constrained layout now, as ``savefig`` would, then keep it.
+
+    ``savefig`` of a figure with a layout engine draws it twice: once, without
+    rendering, to lay it out, then for real.  Laid out here (the axes' aspect applied
+    first, as that draw does), it is drawn once.  The figure's dpi must be the one saved.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    for ax in fig.axes:
+        ax.apply_aspect()
+    fig.get_layout_engine().execute(fig)
+    fig.set_layout_engine(None)  # no engine at all: savefig then skips its layout draw
+    if fig.get_layout_engine() is not None:  # one from the rc settings: keep the layout
+        fig.set_layout_engine("none")
 
 
 def _save(fig: Any, path: str | os.PathLike[str], *, dpi: int) -> None:
@@ -108,6 +129,7 @@ def plot_map(hmap: HallwayMap, ax: Axes | None = None, *, labels: bool = True) -
                 fontsize=6,
                 color="#404040",
                 zorder=5,
+                annotation_clip=False,  # every node is inside the axes: skip the check
             )
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
@@ -129,6 +151,46 @@ def plot_trajectory(
     step = max(1, int(np.ceil(x.size / MAX_POINTS)))
     ax.plot(x[::step], y[::step], color=color, linewidth=linewidth, label=label, zorder=zorder)
     return ax
+
+
+def _thinned_dead_reckoning(
+    odometry: Odometry, x0_m: float, y0_m: float, heading0_rad: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``odometry.dead_reckon(...)``'s x and y, only at the points :func:`plot_trajectory` keeps.
+
+    The same numbers at every ``step``-th sample, computed chunk by chunk while each
+    chunk is in cache; each running sum carries on from the last chunk's, so its
+    additions are those of one ``cumsum``, in the same order.
+    """
+    dm, dr = odometry.dm, odometry.dr
+    step = max(1, int(np.ceil(dr.size / MAX_POINTS)))
+    chunk = step * max(1, _CHUNK // step)  # whole steps: the kept points line up
+    sums = np.zeros(3)  # the running rotation, x and y so far (before the start pose)
+    xs: list[NDArray[np.float64]] = [np.zeros(0)]
+    ys: list[NDArray[np.float64]] = [np.zeros(0)]
+    for a in range(0, dr.size, chunk):
+        part = slice(a, a + chunk)
+        theta = _carried_cumsum(dr[part], sums, 0)
+        theta += heading0_rad
+        mid = dr[part] / 2
+        np.subtract(theta, mid, out=mid)  # the mean of the headings before and after
+        xs.append(_carried_cumsum(dm[part] * np.cos(mid), sums, 1)[::step] + x0_m)
+        ys.append(_carried_cumsum(dm[part] * np.sin(mid), sums, 2)[::step] + y0_m)
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+_CHUNK = 1 << 16
+
+
+def _carried_cumsum(
+    values: NDArray[np.float64], sums: NDArray[np.float64], k: int
+) -> NDArray[np.float64]:
+    """``cumsum`` of ``values`` carrying on from the running sum ``sums[k]`` (updated)."""
+    out = np.array(values, dtype=np.float64)
+    out[0] += sums[k]
+    np.cumsum(out, out=out)
+    sums[k] = out[-1]
+    return out
 
 
 def plot_corrections(match: PathMatch, ax: Axes | None = None) -> Axes:
@@ -175,15 +237,12 @@ def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> A
     """The map, the dead-reckoned trajectory from the start pose, and the snapped path."""
     ax = plot_map(hmap, ax)
     start = match.result.start
-    x, y, _ = match.odometry.dead_reckon(
-        float(start.xy_m[0]), float(start.xy_m[1]), start.heading_rad
-    )
+    pose = (float(start.xy_m[0]), float(start.xy_m[1]), start.heading_rad)
+    x, y = _thinned_dead_reckoning(match.odometry, *pose)
     plot_trajectory(x, y, ax, color=RAW_COLOUR, linewidth=1, label="dead reckoning", zorder=3)
     rate = match.curvature_bias_rad_per_m
     if rate:
-        x, y, _ = without_curvature(match.odometry, rate).dead_reckon(
-            float(start.xy_m[0]), float(start.xy_m[1]), start.heading_rad
-        )
+        x, y = _thinned_dead_reckoning(without_curvature(match.odometry, rate), *pose)
         label = f"dead reckoning less its drift ({describe_rate(rate)})"
         plot_trajectory(x, y, ax, color=DRIFT_FREE_COLOUR, linewidth=0.8, label=label)
     on, off = _on_and_off_map(match)
@@ -215,7 +274,8 @@ def plot_report(hmap: HallwayMap, match: PathMatch, ax: Axes | None = None) -> A
     )
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(fontsize=7, loc="best")
+    # inside the axes, it cannot move the layout: placed ("best") once, when drawn
+    ax.legend(fontsize=7, loc="best").set_in_layout(False)
     return ax
 
 
@@ -244,11 +304,12 @@ def _on_and_off_map(match: PathMatch) -> tuple[NDArray[np.float64], NDArray[np.f
 
 def save_report(path: str | os.PathLike[str], hmap: HallwayMap, match: PathMatch) -> None:
     """Write the report picture (PNG) to ``path``, without touching pyplot's state."""
-    fig = _new_figure("report.png", figsize=(8, 9))
+    fig = _new_figure("report.png", figsize=(8, 9), dpi=REPORT_DPI)
     top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
     plot_report(hmap, match, top)
     plot_corrections(match, bottom)
-    _save(fig, path, dpi=110)
+    _lay_out_once(fig)
+    _save(fig, path, dpi=REPORT_DPI)
 
 
 def plot_values(

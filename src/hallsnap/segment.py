@@ -142,18 +142,22 @@ def _track(odometry: Odometry) -> Track:
     """``Track.of(odometry)``, the same numbers, in fewer passes over the log.
 
     Every running sum is written straight into its array, and the travel-weighted
-    sums start with the running distance (their first weight is 0).
+    sums start with the running distance (their first weight is 0).  A log that never
+    backs up (no ``dm`` with its sign bit set, not even -0.0) has travelled exactly its
+    distance: the two share one array.
     """
     n = len(odometry)
-    heading, travelled, distance = np.empty(n + 1), np.empty(n + 1), np.empty(n + 2)
-    heading[0] = travelled[0] = distance[0] = distance[1] = 0.0
+    heading, distance, weighted = np.empty(n + 1), np.empty(n + 2), np.empty(n + 2)
+    heading[0] = distance[0] = distance[1] = weighted[0] = weighted[1] = 0.0
     np.cumsum(odometry.dr, out=heading[1:])
-    np.cumsum(odometry.dm, out=travelled[1:])
     weight = np.abs(odometry.dm)
     np.cumsum(weight, out=distance[2:])
+    travelled = distance[1:]
+    if np.signbit(odometry.dm).any():
+        travelled = np.empty(n + 1)
+        travelled[0] = 0.0
+        np.cumsum(odometry.dm, out=travelled[1:])
     weight *= heading[1:]  # sample i weighs its travel with its heading after it
-    weighted = np.empty(n + 2)
-    weighted[0] = weighted[1] = 0.0
     np.cumsum(weight, out=weighted[2:])
     return Track(odometry.t, heading, travelled, distance[1:], distance, weighted)
 
@@ -208,14 +212,16 @@ def _build_segments(
     lengths = track.travelled[bounds[1:]] - track.travelled[bounds[:-1]]
     t = odometry.t
     return tuple(
-        Segment(
-            k,
-            float(lengths[k]),
-            float(r),
-            int(bounds[k]),
-            int(bounds[k + 1]),
-            float(t[bounds[k]]),
-            float(t[bounds[k + 1] - 1]),
+        Segment(k, *fields)
+        for k, fields in enumerate(
+            zip(
+                lengths.tolist(),
+                [float(r) for r in [first_turn, *turn_rad]],
+                bounds[:-1].tolist(),
+                bounds[1:].tolist(),
+                t[bounds[:-1]].tolist(),
+                t[bounds[1:] - 1].tolist(),
+                strict=True,
+            )
         )
-        for k, r in enumerate([first_turn, *turn_rad])
     )

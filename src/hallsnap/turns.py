@@ -18,7 +18,15 @@ from numpy.typing import NDArray
 from hallsnap.geometry import wrap_angle
 from hallsnap.odometry import Odometry
 
-__all__ = ["Track", "Turn", "consolidate", "detect_turns", "reversals", "settled_heading"]
+__all__ = [
+    "Counts",
+    "Track",
+    "Turn",
+    "consolidate",
+    "detect_turns",
+    "reversals",
+    "settled_heading",
+]
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -61,93 +69,167 @@ class Track:
         return cls(odometry.t, heading, travelled, distance, weight_sum, weighted)
 
 
+CHUNK = 1 << 16  # samples per pass of the shift check: its temporaries stay in cache
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Counts:
+    """``count_at_or_before(t, offset_s)``, kept as a shift and its exceptions.
+
+    The count of sample ``i`` is ``i + shift``, except at the sorted indices ``fixed``,
+    where it is ``value``: a log at a steady rate needs only a few exceptions (its ends,
+    jitter, gaps), so no array of ``n`` counts is made.
+    """
+
+    shift: int
+    n: int
+    fixed: IntArray
+    value: IntArray
+
+    @classmethod
+    def of(cls, t: FloatArray, offset_s: float) -> Counts:
+        """The counts for ``offset_s``: guessed from the median step, checked, corrected.
+
+        Equal to ``searchsorted(t, t + offset_s, "right")``; only the samples where the
+        guess fails the check against the times (or that lie within the shift of the
+        ends) pay for a binary search.
+        """
+        n = t.size
+        step = float(np.median(np.diff(t[: min(n, 10_001)]))) if n > 1 else 0.0
+        if step <= 0:
+            fixed = np.arange(n, dtype=np.int64)
+            return cls(0, n, fixed, _search(t, fixed, offset_s))
+        shift = int(np.floor(offset_s / step + 1e-9)) + 1
+        lo, hi = max(0, 1 - shift), min(n, n - 1 - shift)  # both neighbours exist
+        fixed = np.concatenate(
+            [
+                np.arange(min(lo, n), dtype=np.int64),
+                _wrong_shift(t, shift, offset_s, lo, hi),
+                np.arange(max(hi, lo, 0), n, dtype=np.int64),
+            ]
+        )
+        return cls(shift, n, fixed, _search(t, fixed, offset_s))
+
+    def at(self, index: IntArray) -> IntArray:
+        """The counts of the samples ``index``."""
+        out = np.asarray(index, dtype=np.int64) + self.shift
+        if self.fixed.size:
+            pos = np.minimum(np.searchsorted(self.fixed, index), self.fixed.size - 1)
+            hit = self.fixed[pos] == index
+            out[hit] = self.value[pos[hit]]
+        return out
+
+    def dense(self) -> IntArray:
+        """The counts of every sample."""
+        out = np.arange(self.shift, self.n + self.shift, dtype=np.int64)
+        out[self.fixed] = self.value
+        return out
+
+
+def _search(t: FloatArray, index: IntArray, offset_s: float) -> IntArray:
+    """``searchsorted(t, t[index] + offset_s, "right")``."""
+    return np.searchsorted(t, t[index] + offset_s, side="right").astype(np.int64)
+
+
+def _wrong_shift(t: FloatArray, shift: int, offset_s: float, lo: int, hi: int) -> IntArray:
+    """Samples of ``lo:hi`` whose count is not ``i + shift``: the check, chunk by chunk."""
+    wrong = [np.zeros(0, dtype=np.int64)]
+    for a in range(lo, hi, CHUNK):
+        b = min(a + CHUNK, hi)
+        target = t[a:b] + offset_s
+        ok = t[a + shift - 1 : b + shift - 1] <= target
+        ok &= t[a + shift : b + shift] > target
+        wrong.append(np.flatnonzero(~ok) + a)
+    return np.concatenate(wrong)
+
+
 def count_at_or_before(t: FloatArray, offset_s: float) -> IntArray:
     """For every sample ``i``, how many samples have ``t <= t[i] + offset_s``.
 
-    Equal to ``searchsorted(t, t + offset_s, "right")``.  A log at a steady rate is
-    answered by shifting indices, checked against the times; only samples where the
-    check fails (jitter, gaps) pay for a binary search.
+    Equal to ``searchsorted(t, t + offset_s, "right")`` (see :class:`Counts`).
     """
-    n = t.size
-    step = float(np.median(np.diff(t[: min(n, 10_001)]))) if n > 1 else 0.0
-    if step <= 0:
-        return np.searchsorted(t, t + offset_s, side="right").astype(np.int64)
-    count = np.clip(np.arange(n) + int(np.floor(offset_s / step + 1e-9)) + 1, 0, n)
-    target = t + offset_s
-    below = np.ones(n, dtype=bool)
-    has_prev = count > 0
-    below[has_prev] = t[count[has_prev] - 1] <= target[has_prev]
-    above = np.ones(n, dtype=bool)
-    has_next = count < n
-    above[has_next] = t[count[has_next]] > target[has_next]
-    wrong = np.flatnonzero(~(below & above))
-    count[wrong] = np.searchsorted(t, target[wrong], side="right")
-    return count.astype(np.int64)
+    return Counts.of(t, offset_s).dense()
 
 
 def windowed(track: Track, window_s: float) -> tuple[FloatArray, IntArray, IntArray]:
     """Rotation inside a window of ``window_s`` centred on every sample, and its bounds."""
-    lo = count_at_or_before(track.t, -window_s / 2)
-    hi = count_at_or_before(track.t, window_s / 2)
-    return track.heading[hi] - track.heading[lo], lo, hi
+    rotation, lo, hi = _windowed(track, window_s)
+    return rotation, lo.dense(), hi.dense()
+
+
+def _windowed(track: Track, window_s: float) -> tuple[FloatArray, Counts, Counts]:
+    """:func:`windowed`, with the bounds kept as :class:`Counts`."""
+    lo = Counts.of(track.t, -window_s / 2)
+    hi = Counts.of(track.t, window_s / 2)
+    return _window_rotation(track.heading, lo, hi), lo, hi
+
+
+def _window_rotation(heading: FloatArray, lo: Counts, hi: Counts) -> FloatArray:
+    """``heading[hi] - heading[lo]``: one subtraction of shifted slices, then the exceptions."""
+    n = lo.n
+    a = min(n, max(0, -lo.shift, -hi.shift))
+    b = max(a, min(n, n - lo.shift, n - hi.shift))  # 0 <= i + shift <= n for both
+    out = np.empty(n)
+    np.subtract(
+        heading[a + hi.shift : b + hi.shift], heading[a + lo.shift : b + lo.shift], out=out[a:b]
+    )
+    edges = np.concatenate([np.arange(a), np.arange(b, n)]).astype(np.int64)
+    fix = np.union1d(np.union1d(lo.fixed, hi.fixed), edges)
+    out[fix] = heading[hi.at(fix)] - heading[lo.at(fix)]
+    return out
 
 
 def detect_turns(
     track: Track, *, window_s: float, min_turn_rad: float, slow_window_s: float | None
 ) -> list[Turn]:
     """Turns found by the narrow window, plus slow ones only the wide window sees."""
-    rotation, lo, hi = windowed(track, window_s)
-    turns = _find_turns(rotation, lo, hi, min_turn_rad)
+    turns = _find_turns(*_windowed(track, window_s), min_turn_rad)
     if slow_window_s is not None:
-        rotation, lo, hi = windowed(track, max(slow_window_s, window_s))
-        turns = _add_disjoint(turns, _find_turns(rotation, lo, hi, min_turn_rad))
+        wide = _windowed(track, max(slow_window_s, window_s))
+        turns = _add_disjoint(turns, _find_turns(*wide, min_turn_rad))
     return turns
 
 
-def _find_turns(
-    rotation: FloatArray, lo: IntArray, hi: IntArray, min_turn_rad: float
-) -> list[Turn]:
-    """Runs of one sign above the threshold, each with the middle of its peak plateau."""
-    level = np.where(np.abs(rotation) >= min_turn_rad, np.sign(rotation), 0.0)
-    change = np.flatnonzero(np.diff(level) != 0) + 1
-    starts = np.concatenate([[0], change])
-    ends = np.concatenate([change, [rotation.size]])
-    keep = level[starts] != 0
-    starts, ends = starts[keep], ends[keep]
-    if starts.size == 0:
+def _find_turns(rotation: FloatArray, lo: Counts, hi: Counts, min_turn_rad: float) -> list[Turn]:
+    """Runs of one sign above the threshold, each with the middle of its peak plateau.
+
+    Only the samples above the threshold are looked at after the first pass.
+    """
+    above = np.flatnonzero((rotation >= min_turn_rad) | (rotation <= -min_turn_rad))
+    if above.size == 0:
         return []
-    peaks, strength = _plateau_middles(np.abs(rotation), starts, ends)
+    inside = rotation[above]
+    positive = inside > 0
+    opens = np.empty(above.size, dtype=bool)  # a run opens: a gap, or the sign flips
+    opens[0] = True
+    np.not_equal(np.diff(above), 1, out=opens[1:])
+    opens[1:] |= positive[1:] != positive[:-1]
+    first = np.flatnonzero(opens)  # where each run starts, in ``above``
+    last = np.append(first[1:], above.size) - 1
+    peaks, strength = _plateau_middles(np.abs(inside), first)
     return [
         Turn(p, a, b, v)
         for p, a, b, v in zip(
-            peaks.tolist(),
-            lo[starts].tolist(),
-            hi[ends - 1].tolist(),
+            above[peaks].tolist(),
+            lo.at(above[first]).tolist(),
+            hi.at(above[last]).tolist(),
             strength.tolist(),
             strict=True,
         )
     ]
 
 
-def _plateau_middles(
-    values: FloatArray, starts: IntArray, ends: IntArray
-) -> tuple[IntArray, FloatArray]:
-    """For each run ``starts[k]:ends[k]``: where it peaks (mid-plateau) and the peak value."""
-    bounds = np.stack([starts, ends], axis=1).ravel()
-    padded = np.append(values, 0.0)  # reduceat needs every index < size
-    peak = np.maximum.reduceat(padded, bounds)[::2]
-    run = np.zeros(values.size + 1, dtype=np.int64)
-    run[starts] += 1  # starts are unique, and so are ends
-    run[ends] -= 1
-    inside = np.cumsum(run)[:-1] > 0
-    opened = np.zeros(values.size, dtype=np.int64)
-    opened[starts] = 1
-    which = np.cumsum(opened) - 1
-    level = peak[which] - 1e-9 * np.maximum(1.0, peak[which])
-    top = np.flatnonzero(inside & (values >= level))
-    counts = np.bincount(which[top], minlength=starts.size)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    return top[first + counts // 2].astype(np.int64), peak
+def _plateau_middles(values: FloatArray, first: IntArray) -> tuple[IntArray, FloatArray]:
+    """For the runs of ``values`` starting at ``first``: where each peaks (mid-plateau), its peak.
+
+    A run's plateau: its values within a relative 1e-9 of its peak.
+    """
+    peak = np.maximum.reduceat(values, first)
+    level = peak - 1e-9 * np.maximum(1.0, peak)
+    top = np.flatnonzero(values >= np.repeat(level, np.diff(first, append=values.size)))
+    counts = np.bincount(np.searchsorted(first, top, side="right") - 1, minlength=first.size)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    return top[start + counts // 2].astype(np.int64), peak
 
 
 def _add_disjoint(turns: list[Turn], extra: list[Turn]) -> list[Turn]:
@@ -267,11 +349,12 @@ def reversals(track: Track, min_length_m: float) -> list[Turn]:
     """
     s = track.travelled
     h = max(min_length_m, 1.0)
-    if (np.maximum.accumulate(s) - s).max() < h and (s - np.minimum.accumulate(s)).max() < h:
-        return []  # never backs up by h: the common case, decided in two passes
-    level = np.floor(s / (h / 2)).astype(np.int64)
-    moves = np.concatenate([[0], np.flatnonzero(np.diff(level)) + 1])
-    points = _zigzag(level[moves].tolist(), moves.tolist())
+    if not _backs_up(s, h):
+        return []  # never backs up by h: the common case, decided chunk by chunk
+    level = s / (h / 2)
+    np.floor(level, out=level)  # whole numbers: compared as floats, converted where they move
+    moves = np.concatenate([[0], np.flatnonzero(level[1:] != level[:-1]) + 1])
+    points = _zigzag(level[moves].astype(np.int64).tolist(), moves.tolist())
     # each extremum exactly: the highest (lowest) travel between its neighbours
     bounds = [0, *points, s.size - 1]
     out = []
@@ -282,6 +365,24 @@ def reversals(track: Track, min_length_m: float) -> list[Turn]:
         peak = max(0, i - 1)  # travel after i samples peaks: sample i - 1 is the last forward
         out.append(Turn(peak, peak, peak, float(np.pi)))
     return out
+
+
+def _backs_up(s: FloatArray, h: float) -> bool:
+    """Whether ``s`` ever falls ``h`` below its running maximum or rises ``h`` above its minimum.
+
+    In chunks that stay in cache, the running extremes carried from chunk to chunk.
+    """
+    top, bottom = -np.inf, np.inf
+    for a in range(0, s.size, CHUNK):
+        chunk = s[a : a + CHUNK]
+        high = np.maximum.accumulate(chunk)
+        np.maximum(high, top, out=high)
+        low = np.minimum.accumulate(chunk)
+        np.minimum(low, bottom, out=low)
+        if (high - chunk).max() >= h or (chunk - low).max() >= h:
+            return True
+        top, bottom = float(high[-1]), float(low[-1])
+    return False
 
 
 def _zigzag(levels: list[int], where: list[int]) -> list[int]:
