@@ -64,7 +64,7 @@ from hallsnap.nearest import NearestPoint
 from hallsnap.search.metrics import U_TURN_COST, U_TURN_MIN_RAD
 from hallsnap.search.result import SnappedSegment, SnapResult
 from hallsnap.search.start import Start
-from hallsnap.search.states import StateSpace, end_costs, state_headings
+from hallsnap.search.states import StateSpace, end_costs, state_headings, state_nodes
 from hallsnap.segment import Segment
 
 __all__ = [
@@ -244,13 +244,12 @@ class _Lattice:
         length = np.array([abs(s.length_m) for s in segments], dtype=np.float64)
         course = np.cumsum([s.turn_rad for s in segments], dtype=np.float64)
         step = length[:, None] * np.column_stack([np.cos(course), np.sin(course)])
-        head = np.column_stack([hmap.hallways[:, 1], hmap.hallways[:, 0]]).ravel()
         return cls(
             hmap,
             moves,
             space,
             tuple(segments),
-            head.astype(np.int64),
+            state_nodes(hmap),
             state_headings(hmap),
             course,
             np.vstack([np.zeros((1, 2)), np.cumsum(step, axis=0)]),

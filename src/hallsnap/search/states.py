@@ -33,6 +33,7 @@ __all__ = [
     "final_costs",
     "first_moves",
     "state_headings",
+    "state_nodes",
 ]
 
 IntArray = NDArray[np.int64]
@@ -93,11 +94,7 @@ class StateSpace:
         edges = hmap.hallways
         n_states = 2 * edges.shape[0]
         arrive = _arrival_states(hmap, moves)
-        head = np.where(
-            np.arange(n_states) % 2 == 0,
-            edges[np.arange(n_states) // 2, 1],
-            edges[np.arange(n_states) // 2, 0],
-        )
+        head = state_nodes(hmap)
         heading = state_headings(hmap)
         counts = moves.offsets[head + 1] - moves.offsets[head]
         src = np.repeat(np.arange(n_states, dtype=np.int64), counts)
@@ -156,8 +153,16 @@ def final_costs(hmap: HallwayMap, *, open_end: bool) -> FloatArray:
     State ``2 h`` heads along hallway ``h``, ``2 h + 1`` against it; its intersection is
     the one it heads for.
     """
-    head = np.column_stack([hmap.hallways[:, 1], hmap.hallways[:, 0]]).ravel()
-    return end_costs(hmap, head, open_end=open_end)
+    return end_costs(hmap, state_nodes(hmap), open_end=open_end)
+
+
+def state_nodes(hmap: HallwayMap) -> IntArray:
+    """The intersection every arrival state is at: the one its hallway heads for.
+
+    State ``2 h`` heads along hallway ``h`` (to its second end), ``2 h + 1`` against it.
+    """
+    ends = np.column_stack([hmap.hallways[:, 1], hmap.hallways[:, 0]])
+    return np.asarray(ends.ravel(), dtype=np.int64)
 
 
 def _arrival_states(hmap: HallwayMap, moves: Moves) -> IntArray:
