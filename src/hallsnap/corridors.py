@@ -29,9 +29,10 @@ from numpy.typing import NDArray
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 
-__all__ = ["merge_length_m", "turn_threshold_rad"]
+__all__ = ["WEAK_TURN_FRACTION", "merge_length_m", "turn_threshold_rad"]
 
 MIN_TURN_RAD, MAX_TURN_RAD = 0.4, 0.8
+WEAK_TURN_FRACTION = 0.8  # weak cuts (for the global search) down to this share of it
 MERGE_FRACTION, MIN_MERGE_M, MAX_MERGE_M = 0.3, 1.0, 6.0
 MAIN_RUN_SHARE = 0.5  # straight runs this share of the longest are corridors outright
 STUB_M = 10.0  # a dead-end straight run shorter than this is a door stub, not a corridor

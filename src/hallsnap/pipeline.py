@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hallsnap.chords import segment_chords
-from hallsnap.corridors import merge_length_m, turn_threshold_rad
+from hallsnap.corridors import WEAK_TURN_FRACTION, merge_length_m, turn_threshold_rad
 from hallsnap.curvature import curvature_bias, without_curvature
 from hallsnap.errors import SnapError
 from hallsnap.excursion_path import place_excursions
@@ -46,6 +46,7 @@ from hallsnap.turnarounds import anchor_starts, route_of, waypoints
 __all__ = [
     "EXCURSION_SPACING_M",
     "TURNAROUND_SPACING_M",
+    "WEAK_TURN_FRACTION",
     "PathMatch",
     "merge_length_m",
     "route_alternatives",
@@ -67,7 +68,8 @@ class PathMatch:
     odometry : Odometry
         The log that was snapped.
     segments : tuple of Segment
-        Its straight segments.
+        Its straight segments, as snapped: where the global search joined segments
+        across weak turns, the joined ones.
     result : SnapResult
         The run chosen for each segment.
     path : SnappedPath
@@ -113,6 +115,16 @@ def snap_odometry(
     together than a fraction of the shortest corridor piece between two meetings are one
     turn done in several goes.  Both ignore door stubs, rooms and small bends, so a map
     built from an occupancy grid gets the defaults of the same map drawn by hand.
+
+    The global search (the default) also gets the weak turns, down to
+    ``WEAK_TURN_FRACTION`` (0.8) of ``min_turn_rad`` (``segment_turns``'
+    ``weak_turn_rad``), and decides for each whether it is a turn
+    (:mod:`hallsnap.search.joins`): a real turn misread by more than half its size is
+    then not lost.  At the paper's noise, raw level of the robustness study, that takes
+    the global search from 85.7 to 87.3 % on the office map, 83.0 to 86.7 % on an 8 x 8
+    grid and 81.0 to 88.3 % on the corridors map; on the real logs nothing changes
+    (aces 100 %, intel 32 %, fr079 13 % within 2 m).  Greedy and beam search get the
+    turns at ``min_turn_rad`` only.
 
     With ``turnaround_spacing_m`` (metres, e.g. ``TURNAROUND_SPACING_M``, 2; default
     ``None``: off), the log is snapped onto
@@ -196,12 +208,14 @@ def snap_odometry(
             straight_tolerance_deg=straight_tolerance_deg,
             open_end=open_end,
         )
+    threshold = turn_threshold_rad(hmap) if min_turn_rad is None else min_turn_rad
     segments = segment_turns(
         odometry,
         window_s=window_s,
-        min_turn_rad=turn_threshold_rad(hmap) if min_turn_rad is None else min_turn_rad,
+        min_turn_rad=threshold,
         min_length_m=merge_length_m(hmap) if min_length_m is None else min_length_m,
         settle_m=settle_m,
+        weak_turn_rad=WEAK_TURN_FRACTION * threshold if Method(method) is Method.GLOBAL else None,
     )
     on = hmap
     if turnaround_spacing_m is not None and Method(method) is not Method.GREEDY:
@@ -217,7 +231,7 @@ def snap_odometry(
         beam_width=beam_width,
     )
     path = place_samples(_with_whole_hallways(on, hmap), odometry, result, open_end=open_end)
-    return PathMatch(odometry, segments, result, path, on)
+    return PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
 
 
 def _snap_with_excursions(

@@ -70,6 +70,13 @@ class Segment:
         The segment's samples are ``i_start:i_end`` (end exclusive).
     t_start, t_end : float
         Times of its first and last sample.
+    weak : bool
+        Its turn is a weak one (see :func:`segment_turns`' ``weak_turn_rad``): the
+        global search may take it for no turn at all and join the segment to the one
+        before.
+    joined_turns_rad : tuple of float
+        The weak turns inside a segment that the search made of several (in order):
+        each is scored as a run going straight on at that point.
     """
 
     index: int
@@ -79,6 +86,8 @@ class Segment:
     i_end: int
     t_start: float
     t_end: float
+    weak: bool = False
+    joined_turns_rad: tuple[float, ...] = ()
 
 
 def windowed_rotation(odometry: Odometry, window_s: float) -> NDArray[np.float64]:
@@ -101,6 +110,7 @@ def segment_turns(
     min_length_m: float = 4.0,
     settle_m: float = 3.0,
     slow_window_s: float | None = 6.0,
+    weak_turn_rad: float | None = None,
 ) -> tuple[Segment, ...]:
     """Cut an odometry log at its significant turns.
 
@@ -120,14 +130,56 @@ def segment_turns(
     slow_window_s : float or None, keyword-only
         A second, wider window that catches slow curving turns, which rotate less than
         ``min_turn_rad`` within ``window_s``; ``None`` turns it off.
+    weak_turn_rad : float or None, keyword-only
+        Also cut at the turns a segmentation with this lower threshold finds, where
+        they rotate less than ``min_turn_rad`` and lie at least ``min_length_m`` of
+        travel from every other cut; their segments are marked ``weak``.  A real turn
+        misread by more than half its size falls below ``min_turn_rad`` (at the paper's
+        noise, 0.8 rad, a 90-degree turn can read 44 degrees), and so would be missed;
+        a weak cut that is no turn (a swerve, a heading error) is dropped again by the
+        global search (:mod:`hallsnap.search.joins`).  ``None`` (default): none.
 
     Returns
     -------
     tuple of Segment
         At least one; consecutive segments share no samples and cover the whole log.
+
+    Examples
+    --------
+    On a map of right angles (threshold 0.785 rad), a 90-degree turn read as 40 degrees is
+    missed, and found as a weak one:
+
+    >>> t = np.arange(0, 30, 0.05)
+    >>> dr = np.where((t >= 10) & (t < 11), np.radians(40) * 0.05, 0.0)
+    >>> dm = np.where(dr == 0, 0.05, 0.0)
+    >>> len(segment_turns(Odometry(t, dm, dr), min_turn_rad=0.785))
+    1
+    >>> [(round(s.length_m, 1), s.weak) for s in segment_turns(
+    ...     Odometry(t, dm, dr), min_turn_rad=0.785, weak_turn_rad=0.628)]
+    [(10.0, False), (19.0, True)]
     """
     _check_knobs(window_s, min_turn_rad, min_length_m)
     track = _track(odometry)
+    cut = {"window_s": window_s, "min_length_m": min_length_m, "settle_m": settle_m}
+    strong = _segments(odometry, track, min_turn_rad, slow_window_s, **cut)
+    if weak_turn_rad is None or weak_turn_rad >= min_turn_rad:
+        return strong
+    _check_knobs(window_s, weak_turn_rad, min_length_m)
+    weak = _segments(odometry, track, weak_turn_rad, slow_window_s, **cut)
+    return _with_weak_cuts(strong, weak, track, min_turn_rad, min_length_m)
+
+
+def _segments(
+    odometry: Odometry,
+    track: Track,
+    min_turn_rad: float,
+    slow_window_s: float | None,
+    *,
+    window_s: float,
+    min_length_m: float,
+    settle_m: float,
+) -> tuple[Segment, ...]:
+    """:func:`segment_turns` at one threshold, on the log's track."""
     turns = detect_turns(
         track, window_s=window_s, min_turn_rad=min_turn_rad, slow_window_s=slow_window_s
     )
@@ -160,6 +212,41 @@ def _track(odometry: Odometry) -> Track:
     weight *= heading[1:]  # sample i weighs its travel with its heading after it
     np.cumsum(weight, out=weighted[2:])
     return Track(odometry.t, heading, travelled, distance[1:], distance, weighted)
+
+
+def _with_weak_cuts(
+    strong: tuple[Segment, ...],
+    weak: tuple[Segment, ...],
+    track: Track,
+    min_turn_rad: float,
+    min_length_m: float,
+) -> tuple[Segment, ...]:
+    """``strong``'s cuts and the weak turns of ``weak`` far enough from all of them."""
+    distance = track.distance
+    at = np.array([s.i_start for s in strong[1:]], dtype=np.int64)
+    extra = [
+        s
+        for s, before in zip(weak[1:], weak[:-1], strict=True)
+        if abs(s.turn_rad) < min_turn_rad
+        and (s.length_m < 0) == (before.length_m < 0)  # not where it backs up
+        and (at.size == 0 or np.abs(distance[at] - distance[s.i_start]).min() >= min_length_m)
+    ]
+    if not extra:
+        return strong
+    cuts = sorted(
+        [(s.i_start, s.turn_rad, False) for s in strong[1:]]
+        + [(s.i_start, s.turn_rad, True) for s in extra]
+    )
+    bounds = np.array([0, *(c[0] for c in cuts), strong[-1].i_end], dtype=np.int64)
+    lengths = track.travelled[bounds[1:]] - track.travelled[bounds[:-1]]
+    t = track.t
+    turns = [(strong[0].turn_rad, False), *((c[1], c[2]) for c in cuts)]
+    return tuple(
+        Segment(k, float(lengths[k]), float(r), int(a), int(b), float(t[a]), float(t[b - 1]), w)
+        for k, ((r, w), a, b) in enumerate(
+            zip(turns, bounds[:-1].tolist(), bounds[1:].tolist(), strict=True)
+        )
+    )
 
 
 def _with_reversals(

@@ -9,14 +9,18 @@ walk's.  Noise as in the paper: each segment's motion stretched by ``1 + eta``,
   through included), fed to the search directly;
 - ``raw``: a 20 Hz odometry log (turns on the spot, speed variation, stops, sensor noise
   and wobble, and the paper's per-hallway errors on top) that the turn segmentation cuts
-  itself, so straight runs merge and some walks become truly ambiguous.
+  itself, so straight runs merge and some walks become truly ambiguous.  As
+  :func:`hallsnap.snap_odometry` does, it also cuts at weak turns (down to
+  ``WEAK_TURN_FRACTION`` of the threshold), which the global search may drop again
+  (:mod:`hallsnap.search.joins`) and greedy and beam search drop outright.
 
 **Identifiability ceiling.**  For every trajectory the study also counts the walks of the
 map (from the true start and heading, as many segments) that fit every observed segment
 within the noise bounds: ``|dM / hM - 1| <= alpha`` and ``|dR - hR| <= beta`` (with a
 small margin at raw level, where the sensor adds its own).  An ideal decoder with a
 uniform prior over those walks is right with probability ``1 / count``; the mean over a
-cell's trajectories is the best success rate any method could reach there.  Where no walk
+cell's trajectories is the best success rate any method could reach there.  It is
+counted on the cuts at the threshold (weak cuts joined).  Where no walk
 fits (at raw level the sensor's own error can push the true walk out of the bounds) the
 trajectory counts as 0.
 
@@ -40,12 +44,13 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.corridors import merge_length_m, turn_threshold_rad
+from hallsnap.corridors import WEAK_TURN_FRACTION, merge_length_m, turn_threshold_rad
 from hallsnap.errors import SnapError
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.search import Method, MetricName, Start, longest_run_m, snap, start_at_node
+from hallsnap.search.joins import without_weak_cuts
 from hallsnap.search.states import StateSpace, first_moves
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.simulate import OdometryNoise, random_walk, simulate_walk, walk_headings
@@ -133,11 +138,13 @@ def trajectory(
         motion_errors=rng.uniform(-alpha, alpha, n),
         turn_errors_rad=rng.uniform(-beta, beta, n),
     )
+    threshold = turn_threshold_rad(hmap)
     return list(
         segment_turns(
             simulated.odometry,
-            min_turn_rad=turn_threshold_rad(hmap),
+            min_turn_rad=threshold,
             min_length_m=merge_length_m(hmap),
+            weak_turn_rad=WEAK_TURN_FRACTION * threshold,
         )
     )
 
@@ -206,7 +213,12 @@ def run_cell(
         heading = float(walk_headings(hmap, walk)[0])
         margin = RAW_MARGIN if level is Level.RAW else (0.0, 0.0)
         count = consistent_walks(
-            hmap, segments, walk[0], heading, alpha + margin[0], beta + margin[1]
+            hmap,
+            without_weak_cuts(segments),
+            walk[0],
+            heading,
+            alpha + margin[0],
+            beta + margin[1],
         )
         starts = start_at_node(hmap, hmap.ids[walk[0]], heading)
         for label in methods:

@@ -21,7 +21,7 @@ from hallsnap.search.start import Start
 from hallsnap.search.states import end_costs
 from hallsnap.segment import Segment
 
-__all__ = ["assemble", "step_costs", "travel_updates"]
+__all__ = ["assemble", "join_costs", "step_costs", "travel_updates"]
 
 
 def travel_updates(segments: Sequence[Segment]) -> tuple[np.ndarray, np.ndarray]:
@@ -36,6 +36,25 @@ def travel_updates(segments: Sequence[Segment]) -> tuple[np.ndarray, np.ndarray]
     flips = back != np.concatenate([[False], back[:-1]])
     turn = np.array([s.turn_rad for s in segments], dtype=np.float64) + np.pi * flips
     return np.abs(length), turn
+
+
+def join_costs(metric: Metric, dm_m: float, turns_rad: Sequence[float]) -> float:
+    """The cost of taking each of ``turns_rad`` for no turn in a run ``dm_m`` long.
+
+    Each is ``metric(dm_m, turn, dm_m, 0)``: a run that fits but for the turn (see
+    :mod:`~hallsnap.search.joins`).
+
+    Examples
+    --------
+    >>> from hallsnap.search.metrics import gaussian_cost
+    >>> round(join_costs(gaussian_cost, 10.0, [0.35, 0.7]), 3)  # 0.5 + 2.0
+    2.5
+    """
+    if not turns_rad:
+        return 0.0
+    r = np.asarray(turns_rad, dtype=np.float64)
+    d = np.full(r.size, max(dm_m, 1e-6))
+    return float(np.sum(metric(d, r, d, np.zeros(r.size))))
 
 
 def step_costs(
@@ -73,7 +92,8 @@ def assemble(
     """The snapped segments of a path: ``chosen[k]`` is the run of segment ``k``.
 
     With ``free_first_turn`` (an unknown start heading) the first rotation costs nothing.
-    The last segment's cost includes where the path ends (:func:`~.states.end_costs`).
+    The last segment's cost includes where the path ends (:func:`~.states.end_costs`),
+    and a segment joined across weak cuts the cost of each (:func:`join_costs`).
     """
     m = np.asarray(chosen, dtype=np.int64)
     lengths, turns = travel_updates(segments)
@@ -88,6 +108,9 @@ def assemble(
             metric, float(lengths[-1]), float(turns[-1]), hm[-1:], hr[-1:], open_end=True
         )[0]
     cost[-1] += float(end_costs(hmap, moves.end[m[-1:]], open_end=open_end)[0])
+    for k, segment in enumerate(segments):
+        if segment.joined_turns_rad:
+            cost[k] += join_costs(metric, float(lengths[k]), segment.joined_turns_rad)
     where = np.vstack([start.xy_m[None, :], hmap.xy_m[moves.end[m[:-1]]]])
     last = len(segments) - 1
     return tuple(

@@ -12,6 +12,7 @@ from hallsnap.map import HallwayMap, Moves
 from hallsnap.search.beam import beam
 from hallsnap.search.costs import assemble, travel_updates
 from hallsnap.search.greedy import greedy_snap
+from hallsnap.search.joins import has_weak_cuts, merge, optimum_with_joins, without_weak_cuts
 from hallsnap.search.metrics import Metric
 from hallsnap.search.result import SnappedSegment
 from hallsnap.search.start import Start, start_at_node
@@ -27,6 +28,9 @@ Found = tuple[Start, tuple[SnappedSegment, ...], float]
 class SnapProblem:
     """One snap problem (map, segments, metric), searched in different ways.
 
+    Only the global search weighs weak cuts (:mod:`~hallsnap.search.joins`); greedy and
+    beam search snap the segments with every weak cut joined, at its join cost.
+
     Every search's result goes through :func:`~hallsnap.search.costs.assemble`, so all
     are scored the same way and their scores compare exactly.
     """
@@ -40,6 +44,7 @@ class SnapProblem:
         open_end: bool,
     ) -> None:
         self.hmap, self.moves, self.segments = hmap, moves, segments
+        self.plain = without_weak_cuts(segments)  # what greedy and beam search snap
         self.metric, self.open_end = metric, open_end
         self.space = StateSpace.of(hmap, moves)
 
@@ -48,7 +53,7 @@ class SnapProblem:
         results = []
         for start in starts:
             snapped = greedy_snap(
-                self.hmap, self.moves, self.segments, start, self.metric, open_end=self.open_end
+                self.hmap, self.moves, self.plain, start, self.metric, open_end=self.open_end
             )
             results.append((start, snapped, float(sum(s.cost for s in snapped))))
         return min(results, key=lambda r: r[2])
@@ -68,7 +73,7 @@ class SnapProblem:
         return beam(
             self.hmap,
             self.moves,
-            self.segments,
+            self.plain,
             _or_anywhere(starts),
             self.metric,
             width=width,
@@ -77,7 +82,22 @@ class SnapProblem:
         )
 
     def optimum(self, starts: Sequence[Start] | None) -> Found:
-        """The global optimum (dynamic programming over every state, exact)."""
+        """The global optimum (dynamic programming over every state, exact).
+
+        Where segments start with a weak turn it may join them to the one before
+        (:mod:`~hallsnap.search.joins`): the result's segments are then fewer.
+        """
+        if has_weak_cuts(self.segments):
+            path, _, k, spans = optimum_with_joins(
+                self.hmap,
+                self.moves,
+                self.segments,
+                _or_anywhere(starts),
+                self.metric,
+                open_end=self.open_end,
+                space=self.space,
+            )
+            return self.result(starts, path, 0.0, k, merge(self.segments, spans))
         path, _, k = viterbi(
             self.hmap,
             self.moves,
@@ -90,14 +110,23 @@ class SnapProblem:
         return self.result(starts, path, 0.0, k)
 
     def result(
-        self, starts: Sequence[Start] | None, path: list[int], _score: float, k: int
+        self,
+        starts: Sequence[Start] | None,
+        path: list[int],
+        _score: float,
+        k: int,
+        segments: Sequence[Segment] | None = None,
     ) -> Found:
-        """Score ``path`` as every search does; an unknown start is where it begins."""
+        """Score ``path`` as every search does; an unknown start is where it begins.
+
+        ``segments`` (default: the problem's, without weak cuts) are those ``path`` has
+        a run for.
+        """
         start = starts[k] if starts is not None else self._start_of(path[0])
         snapped = assemble(
             self.hmap,
             self.moves,
-            self.segments,
+            self.plain if segments is None else segments,
             start,
             path,
             self.metric,

@@ -59,7 +59,7 @@ from hallsnap.search.start import Start
 from hallsnap.search.states import FirstMoves, StateSpace, final_costs, first_moves
 from hallsnap.segment import Segment
 
-__all__ = ["viterbi"]
+__all__ = ["first_step", "viterbi"]
 
 BLOCK_CELLS = 250_000  # (segment, kind) costs computed in one metric call, at most
 KEEP_CELLS = 8_000_000  # costs kept for the whole walk (so that it can be pruned), at most
@@ -101,7 +101,7 @@ def viterbi(
     first = first_moves(moves, starts)
     if first.move.size == 0:
         raise SnapError("starts: no hallway to leave by from the given start")
-    score, first_choice = _first_step(
+    score, first_choice = first_step(
         space, first, metric, lengths[0], turns[0], open_end=open_end and len(segments) == 1
     )
     ends = final_costs(hmap, open_end=open_end)
@@ -201,7 +201,7 @@ def _pass(
     return path, float(best), first_state
 
 
-def _first_step(
+def first_step(
     space: StateSpace,
     first: FirstMoves,
     metric: Metric,
@@ -210,6 +210,7 @@ def _first_step(
     *,
     open_end: bool,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Every state's cost after the first segment, and the first move that got it there."""
     hr = np.where(np.isnan(first.hr_rad), dr, first.hr_rad)  # unknown heading: free turn
     cost = step_costs(metric, dm, dr, first.hm_m, hr, open_end=open_end)
     dest = space.arrive[first.move]
