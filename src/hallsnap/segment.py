@@ -159,12 +159,15 @@ def segment_turns(
     [(10.0, False), (19.0, True)]
     """
     _check_knobs(window_s, min_turn_rad, min_length_m)
+    if weak_turn_rad is not None and not (np.isfinite(weak_turn_rad) and weak_turn_rad > 0):
+        raise OdometryError(
+            f"weak_turn_rad: expected a positive number or None, got {weak_turn_rad}"
+        )
     track = _track(odometry)
     cut = {"window_s": window_s, "min_length_m": min_length_m, "settle_m": settle_m}
     strong = _segments(odometry, track, min_turn_rad, slow_window_s, **cut)
     if weak_turn_rad is None or weak_turn_rad >= min_turn_rad:
         return strong
-    _check_knobs(window_s, weak_turn_rad, min_length_m)
     weak = _segments(odometry, track, weak_turn_rad, slow_window_s, **cut)
     return _with_weak_cuts(strong, weak, track, min_turn_rad, min_length_m)
 

@@ -1,0 +1,235 @@
+"""Weak cuts: the global search with joins is exact, and it recovers misread turns."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+
+import numpy as np
+import pytest
+
+from conftest import TOY_MAPS, legs_odometry, toy_map
+from hallsnap import (
+    HallwayMap,
+    OdometryError,
+    Segment,
+    SnapError,
+    snap,
+    snap_odometry,
+    start_at_node,
+)
+from hallsnap.corridors import WEAK_TURN_FRACTION, turn_threshold_rad
+from hallsnap.search import longest_run_m
+from hallsnap.search.costs import join_costs
+from hallsnap.search.joins import (
+    MAX_JOINED,
+    has_weak_cuts,
+    merge,
+    optimum_with_joins,
+    without_weak_cuts,
+)
+from hallsnap.search.metrics import METRICS, Metric, gaussian_cost
+from hallsnap.search.start import Start
+from hallsnap.search.viterbi import viterbi
+from hallsnap.segment import segment_turns
+from hallsnap.simulate import random_walk, simulate_walk, walk_headings
+from test_viterbi import BACKENDS, grid, noisy_segments
+
+Span = tuple[int, int]
+
+
+def with_weak_cuts(
+    segments: list[Segment], rng: np.random.Generator, n_weak: int
+) -> list[Segment]:
+    """Mark some cuts weak, and split some segments in two at a made-up weak cut."""
+    out: list[Segment] = []
+    for s in segments:
+        if rng.random() < 0.3 and abs(s.length_m) > 2:
+            part = float(rng.uniform(0.3, 0.7))
+            swerve = float(rng.uniform(-0.6, 0.6))
+            out.append(Segment(0, s.length_m * part, s.turn_rad, 0, 1, 0.0, 1.0))
+            out.append(Segment(0, s.length_m * (1 - part), swerve, 1, 2, 1.0, 2.0, weak=True))
+        else:
+            weak = bool(out) and len([x for x in out if x.weak]) < n_weak and rng.random() < 0.3
+            out.append(Segment(0, s.length_m, s.turn_rad, 0, 1, 0.0, 1.0, weak=weak))
+    return [
+        Segment(k, s.length_m, s.turn_rad, k, k + 1, float(k), float(k + 1), s.weak)
+        for k, s in enumerate(out)
+    ]
+
+
+def span_choices(segments: Sequence[Segment]) -> list[list[Span]]:
+    """Every way to join segments across their weak cuts, MAX_JOINED at most per run."""
+    weak = [k for k in range(1, len(segments)) if segments[k].weak]
+    choices = []
+    for drop in itertools.product([False, True], repeat=len(weak)):
+        dropped = {k for k, d in zip(weak, drop, strict=True) if d}
+        starts = [0, *(k for k in range(1, len(segments)) if k not in dropped)]
+        ends = [*(k - 1 for k in starts[1:]), len(segments) - 1]
+        spans = list(zip(starts, ends, strict=True))
+        if all(b - a < MAX_JOINED for a, b in spans):
+            choices.append(spans)
+    return choices
+
+
+def brute_force(
+    hmap: HallwayMap,
+    segments: list[Segment],
+    starts: Sequence[Start | None],
+    metric: Metric,
+    *,
+    open_end: bool,
+) -> float:
+    """The best total over every choice of joins, each searched by the plain Viterbi."""
+    best = np.inf
+    for spans in span_choices(segments):
+        merged = merge(segments, spans)
+        moves = hmap.moves(max_length_m=longest_run_m(segments) * MAX_JOINED)
+        try:
+            _, score, _ = viterbi(hmap, moves, merged, starts, metric, open_end=open_end)
+        except SnapError:
+            continue
+        extra = sum(join_costs(metric, abs(s.length_m), s.joined_turns_rad) for s in merged)
+        best = min(best, score + extra)
+    return best
+
+
+@pytest.mark.parametrize("compiled", BACKENDS)
+@pytest.mark.parametrize("metric", ["gaussian", "relative"])
+@pytest.mark.parametrize("name", ["T", "cross", "grid"])
+@pytest.mark.parametrize("open_end", [False, True])
+def test_the_optimum_over_every_choice_of_joins(
+    compiled: bool, metric: str, name: str, open_end: bool
+) -> None:
+    hmap = toy_map(name)
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        walk = random_walk(hmap, 2 + seed, rng=rng, allow_u_turns=True)
+        segs = with_weak_cuts(noisy_segments(hmap, walk, rng, 0.2, 0.5), rng, 4)
+        starts = list(start_at_node(hmap, hmap.ids[walk[0]]))
+        moves = hmap.moves(max_length_m=longest_run_m(segs) * MAX_JOINED)
+        want = brute_force(hmap, segs, starts, METRICS[metric], open_end=open_end)
+        _path, score, _k, spans = optimum_with_joins(
+            hmap, moves, segs, starts, METRICS[metric], open_end=open_end, compiled=compiled
+        )
+        assert score == pytest.approx(want, rel=1e-9, abs=1e-9)
+        assert spans[0][0] == 0
+        assert spans[-1][1] == len(segs) - 1
+        assert all(b + 1 == a for (_, b), (a, _) in itertools.pairwise(spans))
+        # snap() scores the path it returns the same way
+        result = snap(hmap, segs, starts, metric=metric, open_end=open_end)
+        assert result.score == pytest.approx(want, rel=1e-9, abs=1e-9)
+        assert len(result.segments) == len(spans)
+
+
+def test_a_turn_read_too_small_is_found() -> None:
+    """On a grid, a 90-degree turn read as 40 degrees: missed by the turn threshold."""
+    hmap = grid(4)
+    walk = [hmap.index_of(i) for i in ["0_0", "0_1", "0_2", "1_2", "2_2", "2_3"]]
+    errors = np.zeros(len(walk) - 1)
+    errors[2] = np.radians(-50)  # the left turn at 0_2 reads 40 degrees
+    sim = simulate_walk(hmap, walk, rng=np.random.default_rng(0), turn_errors_rad=errors)
+    starts = start_at_node(hmap, "0_0", 0.0)
+    threshold = turn_threshold_rad(hmap)
+    plain = segment_turns(sim.odometry, min_turn_rad=threshold, min_length_m=3.0)
+    assert len(plain) == 2  # the turn is lost
+    assert list(snap(hmap, plain, starts).intersections) != walk
+    run = snap_odometry(hmap, sim.odometry, starts)
+    assert list(run.result.intersections) == walk
+    assert [s.weak for s in run.segments] == [False, True, False]
+
+
+def test_a_swerve_in_a_hallway_is_joined() -> None:
+    """40 degrees of heading error in a 30 m hallway is cut weak, and joined again.
+
+    The turn at B then reads 50 degrees, but from the heading before the error it is 90.
+    """
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 30, 0), ("C", 30, 20), ("D", 30, -20)],
+        [("A", "B"), ("B", "C"), ("B", "D")],
+    )
+    odo = legs_odometry((0.0, 15.0), (np.radians(40), 15.0), (np.radians(50), 20.0))
+    starts = start_at_node(hmap, "A", 0.0)
+    run = snap_odometry(hmap, odo, starts)
+    assert [hmap.ids[i] for i in run.result.intersections] == ["A", "B", "C"]
+    assert len(run.segments) == 2
+    assert run.segments[0].joined_turns_rad
+    assert run.segments[0].joined_turns_rad[0] == pytest.approx(np.radians(40), abs=0.05)
+
+
+def test_greedy_and_beam_snap_without_the_weak_cuts() -> None:
+    hmap = toy_map("grid")
+    rng = np.random.default_rng(3)
+    walk = random_walk(hmap, 6, rng=rng)
+    segs = with_weak_cuts(noisy_segments(hmap, walk, rng, 0.1, 0.2), rng, 3)
+    assert has_weak_cuts(segs)
+    starts = start_at_node(hmap, hmap.ids[walk[0]], float(walk_headings(hmap, walk)[0]))
+    for method in ("greedy", "beam"):
+        got = snap(hmap, segs, starts, method=method)
+        want = snap(hmap, without_weak_cuts(segs), starts, method=method)
+        assert got.intersections == want.intersections
+        assert got.score == pytest.approx(want.score)
+        assert len(got.segments) == len(without_weak_cuts(segs))
+
+
+def test_without_weak_cuts_is_the_segmentation_at_the_threshold() -> None:
+    hmap = toy_map("grid")
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        walk = random_walk(hmap, 8, rng=rng)
+        n = len(walk) - 1
+        sim = simulate_walk(
+            hmap, walk, rng=rng, turn_errors_rad=rng.uniform(-0.8, 0.8, n), speed_variation=0.2
+        )
+        threshold = turn_threshold_rad(hmap)
+        plain = segment_turns(sim.odometry, min_turn_rad=threshold, min_length_m=3.0)
+        both = segment_turns(
+            sim.odometry,
+            min_turn_rad=threshold,
+            min_length_m=3.0,
+            weak_turn_rad=WEAK_TURN_FRACTION * threshold,
+        )
+        joined = without_weak_cuts(both)
+        assert [(s.i_start, s.i_end, s.turn_rad) for s in joined] == [
+            (s.i_start, s.i_end, s.turn_rad) for s in plain
+        ]
+        assert np.allclose([s.length_m for s in joined], [s.length_m for s in plain])
+        for s in both[1:]:
+            if s.weak:
+                assert abs(s.turn_rad) < threshold
+
+
+def test_no_weak_cuts_at_or_above_the_threshold() -> None:
+    rng = np.random.default_rng(0)
+    hmap = toy_map("grid")
+    sim = simulate_walk(hmap, random_walk(hmap, 6, rng=rng), rng=rng)
+    plain = segment_turns(sim.odometry, min_turn_rad=0.7)
+    assert segment_turns(sim.odometry, min_turn_rad=0.7, weak_turn_rad=0.7) == plain
+    assert segment_turns(sim.odometry, min_turn_rad=0.7, weak_turn_rad=2.0) == plain
+
+
+def test_a_bad_weak_threshold_is_an_error() -> None:
+    rng = np.random.default_rng(0)
+    hmap = toy_map("L")
+    sim = simulate_walk(hmap, [0, 1, 2], rng=rng)
+    with pytest.raises(OdometryError, match="weak_turn_rad"):
+        segment_turns(sim.odometry, min_turn_rad=0.7, weak_turn_rad=-0.1)
+
+
+def test_join_costs_of_no_turns_is_zero() -> None:
+    assert join_costs(gaussian_cost, 5.0, []) == 0.0
+    assert join_costs(gaussian_cost, 5.0, [0.0]) == 0.0
+
+
+def test_unknown_start_with_weak_cuts() -> None:
+    hmap = toy_map("grid")
+    rng = np.random.default_rng(8)
+    walk = random_walk(hmap, 5, rng=rng)
+    segs = with_weak_cuts(noisy_segments(hmap, walk, rng, 0.05, 0.1), rng, 2)
+    result = snap(hmap, segs, None)
+    assert result.score == pytest.approx(
+        brute_force(hmap, segs, [None], gaussian_cost, open_end=False)
+    )
+
+
+assert set(TOY_MAPS)  # the toy maps are shared with test_viterbi
