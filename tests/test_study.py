@@ -1,10 +1,13 @@
 from __future__ import annotations
 
+from importlib import resources
+
 import numpy as np
 import pytest
 
 from conftest import toy_map
 from hallsnap import HallwayMap, Segment, SnapError
+from hallsnap.io import read_map
 from hallsnap.study import (
     Level,
     consistent_walks,
@@ -76,3 +79,16 @@ def test_value_ranges_and_methods_are_checked() -> None:
         value_range("1:0:0.1", "alpha")
     with pytest.raises(SnapError, match="methods: expected some of beam, global, greedy"):
         method_names("greedy,best")
+
+
+def test_a_method_without_weak_cuts_snaps_the_cuts_at_the_threshold() -> None:
+    assert method_names("global:relative:strong,global") == ["global:relative:strong", "global"]
+    with pytest.raises(SnapError, match="expected nothing or 'strong'"):
+        method_names("global:gaussian:weak")
+    with resources.as_file(resources.files("hallsnap") / "data" / "grid8.json") as path:
+        hmap = read_map(path)
+    seed = np.random.SeedSequence(4)
+    labels = ["global:gaussian", "global:gaussian:strong"]
+    trials = list(run_cell(hmap, 0.25, 0.8, 40, labels, seed, level=Level.RAW, walk_length=12))
+    rate = {m: np.mean([t.success for t in trials if t.method == m]) for m in labels}
+    assert rate["global:gaussian"] > rate["global:gaussian:strong"]  # weak cuts find turns

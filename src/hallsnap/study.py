@@ -74,6 +74,7 @@ __all__ = [
 RAW_SENSOR = OdometryNoise(
     motion_noise=0.02, rotation_noise_rad=0.001, wobble_rad=0.02, gyro_bias_rad_s=0.0005
 )
+STRONG_ONLY = "strong"  # a method label's third part: no weak cuts
 RAW_MARGIN = (0.03, 0.08)  # the sensor's own error, added to the bounds at raw level
 
 
@@ -212,9 +213,10 @@ def run_cell(
         segments = trajectory(hmap, walk, alpha, beta, rng, level=level)
         heading = float(walk_headings(hmap, walk)[0])
         margin = RAW_MARGIN if level is Level.RAW else (0.0, 0.0)
+        plain = without_weak_cuts(segments)
         count = consistent_walks(
             hmap,
-            without_weak_cuts(segments),
+            plain,
             walk[0],
             heading,
             alpha + margin[0],
@@ -222,11 +224,16 @@ def run_cell(
         )
         starts = start_at_node(hmap, hmap.ids[walk[0]], heading)
         for label in methods:
-            method, _, metric = label.partition(":")
+            method, _, rest = label.partition(":")
+            metric, _, cuts = rest.partition(":")
             t0 = time.perf_counter()
             try:
                 found = snap(
-                    hmap, segments, starts, method=method, metric=metric or "relative"
+                    hmap,
+                    plain if cuts == STRONG_ONLY else segments,
+                    starts,
+                    method=method,
+                    metric=metric or "relative",
                 ).intersections
             except SnapError:
                 found = ()
@@ -237,7 +244,9 @@ def run_cell(
 def method_names(text: str) -> list[str]:
     """``"greedy,beam,global:gaussian"`` as a checked list: methods, each with a metric.
 
-    A method alone uses the paper's relative metric.
+    A method alone uses the paper's relative metric.  A third part ``:strong`` (as in
+    ``global:relative:strong``) snaps the segments without their weak cuts: the cuts at
+    the turn threshold only, as the paper makes them.
     """
     names = [m.strip() for m in text.split(",") if m.strip()]
     if not names:
@@ -245,7 +254,12 @@ def method_names(text: str) -> list[str]:
     known = {m.value for m in Method}
     metrics = {m.value for m in MetricName}
     for name in names:
-        method, _, metric = name.partition(":")
+        method, _, rest = name.partition(":")
+        metric, _, cuts = rest.partition(":")
+        if cuts not in ("", STRONG_ONLY):
+            raise SnapError(
+                f"methods: {name!r}: expected nothing or {STRONG_ONLY!r} after the metric"
+            )
         if method not in known:
             raise SnapError(f"methods: expected some of {', '.join(sorted(known))}, got {name!r}")
         if metric and metric not in metrics:

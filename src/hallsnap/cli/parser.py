@@ -210,7 +210,8 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         metavar="M,M,...",
         help="search methods to compare, each optionally with its metric: "
         "greedy,beam,global:gaussian (a method alone uses the paper's "
-        "relative metric)",
+        "relative metric; global:relative:strong snaps without weak cuts, as the paper "
+        "cuts)",
     )
     study.add_argument("--level", choices=[lv.value for lv in Level], default=Level.SEGMENTS.value)
     study.add_argument("--walk-length", type=_at_least_one, default=20, metavar="N")
