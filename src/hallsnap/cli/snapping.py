@@ -333,11 +333,15 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     route = " > ".join(ids if len(ids) <= 16 else [*ids[:8], "...", *ids[-7:]])
     back = turnarounds(match)
     away = sum(s.off_map for s in r.segments)
+    kept = sum(s.segment.weak for s in r.segments[1:])
+    dropped = sum(len(s.segment.joined_turns_rad) for s in r.segments)
     notes = [
         f"{n} {what}{'s' if n != 1 else ''} {where}"
         for n, what, where in (
             (len(back), "turnaround", "mid-hallway"),
             (away, "excursion", "off the map"),
+            (kept, "weak turn", "taken for a turn"),
+            (dropped, "weak turn", "taken for none"),
         )
         if n
     ]

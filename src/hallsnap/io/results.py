@@ -87,6 +87,8 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
                 "hM": s.hm_m,
                 "hR": _number(s.hr_rad),
                 "reversing": s.segment.length_m < 0,
+                "weak_turn": s.segment.weak and k > 0,
+                "joined_turns_rad": list(s.segment.joined_turns_rad),
                 "motion_error": _number(s.motion_error),
                 "rotation_error_rad": _number(s.rotation_error_rad),
                 "cost": s.cost,
