@@ -19,8 +19,9 @@ from hallsnap import (
     start_at_node,
 )
 from hallsnap.corridors import WEAK_TURN_FRACTION, turn_threshold_rad
+from hallsnap.pipeline import route_alternatives
 from hallsnap.search import longest_run_m
-from hallsnap.search.costs import join_costs
+from hallsnap.search.costs import assemble, join_costs
 from hallsnap.search.joins import (
     MAX_JOINED,
     has_weak_cuts,
@@ -59,7 +60,8 @@ def with_weak_cuts(
 
 
 def span_choices(segments: Sequence[Segment]) -> list[list[Span]]:
-    """Every way to join segments across their weak cuts, MAX_JOINED at most per run."""
+    """Every way to join segments across their weak cuts: MAX_JOINED at most per run, or
+    a whole chain of weak cuts."""
     weak = [k for k in range(1, len(segments)) if segments[k].weak]
     choices = []
     for drop in itertools.product([False, True], repeat=len(weak)):
@@ -67,7 +69,11 @@ def span_choices(segments: Sequence[Segment]) -> list[list[Span]]:
         starts = [0, *(k for k in range(1, len(segments)) if k not in dropped)]
         ends = [*(k - 1 for k in starts[1:]), len(segments) - 1]
         spans = list(zip(starts, ends, strict=True))
-        if all(b - a < MAX_JOINED for a, b in spans):
+        whole = {(s.i_start, s.i_end) for s in without_weak_cuts(segments)}
+        if all(
+            b - a < MAX_JOINED or (segments[a].i_start, segments[b].i_end) in whole
+            for a, b in spans
+        ):
             choices.append(spans)
     return choices
 
@@ -120,6 +126,26 @@ def test_the_optimum_over_every_choice_of_joins(
         result = snap(hmap, segs, starts, metric=metric, open_end=open_end)
         assert result.score == pytest.approx(want, rel=1e-9, abs=1e-9)
         assert len(result.segments) == len(spans)
+
+
+def test_a_long_chain_of_weak_cuts_is_one_run() -> None:
+    """Four swerves in a 60 m hallway: the global search may join all of it, as greedy."""
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("B", 60, 0), ("C", 60, 20), ("D", 60, -20)],
+        [("A", "B"), ("B", "C"), ("B", "D")],
+    )
+    swerves = [0.0, 0.5, -0.5, 0.5, -0.5]
+    segs = [
+        Segment(k, 12.0, r, k, k + 1, float(k), float(k + 1), weak=k > 0)
+        for k, r in enumerate(swerves)
+    ] + [Segment(5, 20.0, np.pi / 2, 5, 6, 5.0, 6.0)]
+    starts = start_at_node(hmap, "A", 0.0)
+    best = snap(hmap, segs, starts)
+    assert [hmap.ids[i] for i in best.intersections] == ["A", "B", "C"]
+    assert len(best.segments) == 2
+    for method in ("greedy", "beam"):
+        other = snap(hmap, segs, starts, method=method, metric="gaussian")
+        assert best.score <= other.score + 1e-9
 
 
 def test_a_turn_read_too_small_is_found() -> None:
@@ -233,3 +259,62 @@ def test_unknown_start_with_weak_cuts() -> None:
 
 
 assert set(TOY_MAPS)  # the toy maps are shared with test_viterbi
+
+
+def test_a_joined_run_may_be_longer_than_three_of_its_pieces() -> None:
+    """Three 13 m pieces of a 44 m corridor: the joined run is a candidate (not capped)."""
+    hmap = HallwayMap.from_records(
+        [("A", 0, 0), ("E", 20, 0), ("F", 20, 10), ("B", 44, 0), ("C", 44, 10), ("D", 44, -10)],
+        [("A", "E"), ("E", "B"), ("E", "F"), ("B", "C"), ("B", "D")],
+    )
+    odo = legs_odometry((0.0, 13.0), (0.7, 13.0), (-0.7, 13.0), (np.pi / 2, 10.0))
+    run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0))
+    assert [hmap.ids[i] for i in run.result.intersections] == ["A", "E", "B", "C"]
+    assert [len(s.joined_turns_rad) for s in run.segments] == [2, 0]
+    assert run.segments[0].length_m == pytest.approx(39.0)
+
+
+def test_alternatives_keep_the_weak_turns_the_optimum_took() -> None:
+    hmap = grid(4)
+    walk = [hmap.index_of(i) for i in ["0_0", "0_1", "0_2", "1_2", "2_2", "2_3"]]
+    errors = np.zeros(len(walk) - 1)
+    errors[2] = np.radians(-50)
+    sim = simulate_walk(hmap, walk, rng=np.random.default_rng(0), turn_errors_rad=errors)
+    starts = start_at_node(hmap, "0_0", 0.0)
+    run = snap_odometry(hmap, sim.odometry, starts)
+    found = route_alternatives(run, starts, 3)
+    nodes = [found[0].start.node, *(k for s in found[0].segments for k in s.nodes[1:])]
+    assert nodes == walk
+    assert all(len(r.segments) == 3 for r in found)  # none drops the weak turn
+    assert found[1].confidence > 0.01  # a close runner-up, not a walk missing a hallway
+    assert found[0].score == pytest.approx(run.result.score)
+
+
+def test_greedy_scores_joined_segments_as_every_search_does() -> None:
+    hmap = toy_map("grid")
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        walk = random_walk(hmap, 5, rng=rng)
+        segs = with_weak_cuts(noisy_segments(hmap, walk, rng, 0.2, 0.4), rng, 3)
+        starts = start_at_node(hmap, hmap.ids[walk[0]], float(walk_headings(hmap, walk)[0]))
+        for metric in ("gaussian", "relative"):
+            got = snap(hmap, segs, starts, method="greedy", metric=metric)
+            plain = without_weak_cuts(segs)
+            moves = hmap.moves(max_length_m=longest_run_m(plain))
+            again = assemble(
+                hmap,
+                moves,
+                plain,
+                got.start,
+                [s.move for s in got.segments],
+                METRICS[metric],
+                open_end=False,
+            )
+            assert got.score == pytest.approx(sum(s.cost for s in again))
+
+
+def test_a_bad_method_name_is_a_snap_error() -> None:
+    hmap = toy_map("L")
+    odo = legs_odometry((0.0, 20.0), (np.pi / 2, 15.0))
+    with pytest.raises(SnapError, match="method: expected one of"):
+        snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0), method="Global")

@@ -40,6 +40,7 @@ from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
 from hallsnap.search import Method, Metric, Ranked, SnapResult, Start, alternatives, snap
 from hallsnap.search.excursions import snap_excursions
+from hallsnap.search.joins import decide
 from hallsnap.segment import Segment, segment_turns
 from hallsnap.turnarounds import anchor_starts, route_of, waypoints
 
@@ -215,10 +216,12 @@ def snap_odometry(
         min_turn_rad=threshold,
         min_length_m=merge_length_m(hmap) if min_length_m is None else min_length_m,
         settle_m=settle_m,
-        weak_turn_rad=WEAK_TURN_FRACTION * threshold if Method(method) is Method.GLOBAL else None,
+        weak_turn_rad=WEAK_TURN_FRACTION * threshold
+        if _method_value(method) == Method.GLOBAL.value
+        else None,
     )
     on = hmap
-    if turnaround_spacing_m is not None and Method(method) is not Method.GREEDY:
+    if turnaround_spacing_m is not None and _method_value(method) != Method.GREEDY.value:
         on = hmap.with_turnaround_points(spacing_m=turnaround_spacing_m)
     result = snap(
         on,
@@ -247,7 +250,7 @@ def _snap_with_excursions(
     """:func:`snap_odometry` with ``excursions``: chords, global search, excursions."""
     if starts is None:
         raise SnapError("excursions: expected a known start (a node or a pose), got none")
-    name = method.value if isinstance(method, Method) else str(method)
+    name = _method_value(method)
     if name != Method.GLOBAL.value:
         raise SnapError(f"excursions: expected method 'global' (the only one), got {name!r}")
     on = hmap.with_turnaround_points(spacing_m=spacing_m)
@@ -272,6 +275,11 @@ def _snap_with_excursions(
     path = place_excursions(on, straight, result)
     pieces = tuple(s.segment for s in result.segments)
     return PathMatch(odometry, pieces, result, path, on, rate)
+
+
+def _method_value(method: str | Method) -> str:
+    """The name of ``method``, unchecked (:func:`hallsnap.snap` checks it)."""
+    return method.value if isinstance(method, Method) else str(method)
 
 
 def _with_whole_hallways(on: HallwayMap, hmap: HallwayMap) -> HallwayMap:
@@ -328,7 +336,7 @@ def route_alternatives(
     width = beam_width or max(20, 4 * n)
     ranked = alternatives(
         match.hmap,
-        match.segments,
+        decide(match.segments),  # as snapped: weak turns decided
         anchor_starts(match.hmap, starts),
         width,
         metric=match.result.metric,

@@ -25,6 +25,7 @@ from enum import Enum
 
 from hallsnap.errors import SnapError
 from hallsnap.map import HallwayMap
+from hallsnap.search.joins import decide, has_weak_cuts, without_weak_cuts
 from hallsnap.search.metrics import (
     METRICS,
     Metric,
@@ -119,7 +120,7 @@ def snap(
     metric_name, metric_fn = resolve_metric(default_metric(method_name, metric))
     moves = hmap.moves(
         straight_tolerance_deg=straight_tolerance_deg,
-        max_length_m=longest_run_m(segments) + _behind(starts),
+        max_length_m=longest_run_m(without_weak_cuts(segments)) + _behind(starts),
     )
     search = SnapProblem(hmap, moves, segments, metric_fn, open_end)
     if method_name == Method.GREEDY.value:
@@ -146,6 +147,8 @@ def alternatives(
 
     The candidates are the global optimum and the complete paths of a beam search
     ``beam_width`` wide (default ``max(20, 4 n)``), so the first is always the optimum.
+    Where the segments have weak cuts, the beam search runs on the optimum's segments
+    (its joins and its weak turns taken as given).
     """
     if n < 1:
         raise SnapError(f"alternatives: expected at least 1, got {n}")
@@ -154,13 +157,17 @@ def alternatives(
     metric_name, metric_fn = resolve_metric(default_metric(Method.GLOBAL.value, metric))
     moves = hmap.moves(
         straight_tolerance_deg=straight_tolerance_deg,
-        max_length_m=longest_run_m(segments) + _behind(starts),
+        max_length_m=longest_run_m(without_weak_cuts(segments)) + _behind(starts),
     )
     problem = SnapProblem(hmap, moves, segments, metric_fn, open_end)
     width = beam_width or max(20, 4 * n)
+    best = problem.optimum(starts)
+    if has_weak_cuts(segments):  # the others on the optimum's cuts, its weak turns taken
+        decided = decide(s.segment for s in best[1])
+        problem = SnapProblem(hmap, moves, decided, metric_fn, open_end)
     found = [problem.result(starts, *p) for p in problem.paths(starts, width)]
     return rank(
-        [problem.optimum(starts), *found],
+        [best, *found],
         n,
         log_likelihood=metric_name == MetricName.GAUSSIAN.value,
     )
@@ -179,6 +186,9 @@ def default_metric(method: str, metric: str | Metric | None) -> str | Metric:
 
 def longest_run_m(segments: Sequence[Segment]) -> float:
     """The longest straight run worth a candidate: three times the longest segment.
+
+    (:func:`snap` takes it over the segments with their weak cuts joined, the longest
+    a joined run can be.)
 
     A run that long fits any segment with a motion error of at least two thirds, worse
     than every hallway a real snap takes.

@@ -14,7 +14,7 @@ import numpy as np
 
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap, Moves
-from hallsnap.search.costs import step_costs, travel_updates
+from hallsnap.search.costs import join_costs, step_costs, travel_updates
 from hallsnap.search.metrics import Metric
 from hallsnap.search.result import SnappedSegment
 from hallsnap.search.start import Start
@@ -45,7 +45,11 @@ def greedy_snap(
     *,
     open_end: bool = False,
 ) -> tuple[SnappedSegment, ...]:
-    """Snap ``segments`` one after the other from ``start``, keeping the best each time."""
+    """Snap ``segments`` one after the other from ``start``, keeping the best each time.
+
+    A segment joined across weak cuts costs their join costs more, whichever run it takes
+    (as :func:`~hallsnap.search.costs.assemble` scores it).
+    """
     node, heading = start.node, start.heading_rad
     hop, offset, where = start.first_hop, start.offset_m, start.xy_m
     out: list[SnappedSegment] = []
@@ -68,7 +72,7 @@ def greedy_snap(
                 where,
                 float(hm[j]),
                 float(hr[j]),
-                float(cost[j]),
+                float(cost[j]) + join_costs(metric, dm, segment.joined_turns_rad),
                 dm,
                 dr,
                 last_open,

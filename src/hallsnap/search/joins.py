@@ -43,7 +43,7 @@ A 20 m hallway with a bend at its middle, and a weak cut there: joining is cheap
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -59,12 +59,20 @@ from hallsnap.search.states import FirstMoves, StateSpace, final_costs, first_mo
 from hallsnap.search.viterbi import first_step
 from hallsnap.segment import Segment
 
-__all__ = ["MAX_JOINED", "has_weak_cuts", "merge", "optimum_with_joins", "without_weak_cuts"]
+__all__ = [
+    "MAX_JOINED",
+    "decide",
+    "has_weak_cuts",
+    "merge",
+    "optimum_with_joins",
+    "without_weak_cuts",
+]
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 
-MAX_JOINED = 3  # segments one run may join, at most
+MAX_JOINED = 3  # segments one run may join, at most (but for a whole chain of weak cuts)
+KEEP_CELLS = 8_000_000  # span costs kept between passes, at most
 ROUNDING = 1e-9  # relative slack on every bound
 GROWTH = 4.0  # a pass whose frontier dies loosens the bound this much
 PASSES = 8  # bounded passes before an unbounded one
@@ -99,6 +107,15 @@ def _joinable(segments: Sequence[Segment], k: int) -> bool:
     """Whether segment ``k`` may join the one before: a weak turn, the same way."""
     s, before = segments[k], segments[k - 1]
     return s.weak and (s.length_m < 0) == (before.length_m < 0)
+
+
+def decide(segments: Iterable[Segment]) -> tuple[Segment, ...]:
+    """``segments`` with no weak cut left: each weak turn taken as a turn, as a search did.
+
+    Their join costs stay (:attr:`~hallsnap.Segment.joined_turns_rad`), so a path scores
+    the same on them as on the segments it was found on.
+    """
+    return tuple(replace(s, weak=False) for s in segments)
 
 
 def merge(segments: Sequence[Segment], spans: Sequence[Span]) -> tuple[Segment, ...]:
@@ -185,10 +202,16 @@ class _Problem:
         self.space, self.first, self.metric = space, first, metric
         self.n = len(segments)
         self.graph = Graph(space.src_offsets, space.src_order, space.src, space.dest, space.kind)
-        self.spans = _allowed_spans(segments)
-        self.rows: dict[Span, FloatArray] = {}
+        spans = _allowed_spans(segments)
+        self.ending: list[list[Span]] = [[] for _ in range(self.n)]
+        for span in spans:
+            self.ending[span[1]].append(span)
+        keep = len(spans) * space.kind_hm_m.size <= KEEP_CELLS
+        self.rows: dict[Span, FloatArray] = {}  # kept unless too many
+        self.low: dict[Span, float] = {}  # each span's cheapest kind
         self.born: dict[Span, tuple[IntArray, FloatArray, IntArray]] = {}
-        for a, k in self.spans:
+        self.args: dict[Span, tuple[float, float, float, bool]] = {}
+        for a, k in spans:
             dm = float(lengths[a : k + 1].sum())
             extra = join_costs(metric, dm, [float(r) for r in turns[a + 1 : k + 1]])
             last = open_end and k == self.n - 1
@@ -198,24 +221,50 @@ class _Problem:
                 )
                 live = np.flatnonzero(score < np.inf)
                 self.born[(a, k)] = (live, score[live] + extra, choice[live])
-            else:
-                row = step_costs(
-                    metric, dm, float(turns[a]), space.kind_hm_m, space.kind_hr_rad, open_end=last
-                )
-                self.rows[(a, k)] = np.asarray(row, dtype=np.float64) + extra
-        self.rest = self._rest()
+                continue
+            self.args[(a, k)] = (dm, float(turns[a]), extra, last)
+            row = self.row((a, k))
+            self.low[(a, k)] = float(row.min()) if row.size else np.inf
+            if keep:
+                self.rows[(a, k)] = row
+        self.rest = self._rest(spans)
+        born_end = max((k for _, k in self.born), default=-1)
+        self.need = self._earliest_needed(spans, born_end)
 
-    def _rest(self) -> FloatArray:
+    def row(self, span: Span) -> FloatArray:
+        """The cost of every kind of run for the segments of ``span`` joined."""
+        if span in self.rows:
+            return self.rows[span]
+        dm, dr, extra, last = self.args[span]
+        hm, hr = self.space.kind_hm_m, self.space.kind_hr_rad
+        return np.asarray(step_costs(self.metric, dm, dr, hm, hr, open_end=last)) + extra
+
+    def _rest(self, spans: list[Span]) -> FloatArray:
         """``rest[k]``: a lower bound on the cost of the steps after segment ``k``."""
         rest = np.full(self.n, np.inf)
         rest[-1] = 0.0
-        low = {s: (float(r.min()) if r.size else np.inf) for s, r in self.rows.items()}
+        starting: list[list[Span]] = [[] for _ in range(self.n)]
+        for span in spans:
+            if span[0] > 0:
+                starting[span[0]].append(span)
         for k in range(self.n - 2, -1, -1):
-            for j in range(1, MAX_JOINED + 1):
-                span = (k + 1, k + j)
-                if span in low:
-                    rest[k] = min(rest[k], low[span] + rest[k + j])
+            for span in starting[k + 1]:
+                rest[k] = min(rest[k], self.low[span] + rest[span[1]])
         return rest
+
+    def _earliest_needed(self, spans: list[Span], born_end: int) -> IntArray:
+        """``need[k]``: the earliest step whose frontier a step after ``k`` starts from.
+
+        If every frontier from ``need[k]`` to ``k`` is empty (and no span from the start
+        ends after ``k``), no later step can be reached.
+        """
+        at = np.full(self.n + 1, self.n, dtype=np.int64)  # per last step: earliest start
+        for a, k in spans:
+            if a > 0:
+                at[k] = min(at[k], a - 1)
+        need = np.minimum.accumulate(at[::-1])[::-1][1:]  # over the steps after each
+        need[:born_end] = -1  # reachable from the start
+        return need
 
     def search(
         self, ends: FloatArray, *, fast: bool
@@ -223,7 +272,7 @@ class _Problem:
         """Passes with a bound just above the lower bound, loosened until a path survives."""
         floors = [
             float(born[1].min()) + self.rest[k]
-            for (a, k), born in self.born.items()
+            for (_, k), born in self.born.items()
             if born[1].size
         ]
         floor = min(floors, default=np.inf)
@@ -243,32 +292,48 @@ class _Problem:
         limit = bound + ROUNDING * (1.0 + abs(bound)) - self.rest
         frontier: list[tuple[IntArray, FloatArray]] = []
         records: list[tuple[IntArray, IntArray, IntArray]] = []  # states, span length, back
+        alive = np.zeros(self.n, dtype=np.int64)  # live states per step
         for k in range(self.n):
             parts = []
-            for j in range(1, MAX_JOINED + 1):
-                span = (k - j + 1, k)
+            for span in self.ending[k]:
+                j = k - span[0] + 1
                 if span in self.born:
                     live, score, choice = self.born[span]
                     parts.append((live, score, choice, j))
-                elif span in self.rows and frontier[span[0] - 1][0].size:
+                elif frontier[span[0] - 1][0].size:
                     live, score = frontier[span[0] - 1]
-                    row = self.rows[span][None, :]
                     new, total, back, _ = advance(
-                        self.graph, row, np.array([np.inf]), live, score, compiled=fast
+                        self.graph,
+                        self.row(span)[None, :],
+                        np.array([np.inf]),
+                        live,
+                        score,
+                        compiled=fast,
                     )
                     parts.append((new, total, back.astype(np.int64), j))
             frontier.append(_merge_parts(parts, limit[k], records))
-            if k >= MAX_JOINED - 1 and not any(f[0].size for f in frontier[-MAX_JOINED:]):
+            alive[k] = frontier[-1][0].size
+            start = self.need[k]
+            if k < self.n - 1 and start >= 0 and not alive[start : k + 1].any():
                 return None  # no later step can be reached
-        live, score = frontier[-1]
+        return self._best(frontier[-1], records, ends, limit[-1])
+
+    def _best(
+        self,
+        last: tuple[IntArray, FloatArray],
+        records: list[tuple[IntArray, IntArray, IntArray]],
+        ends: FloatArray,
+        limit: float,
+    ) -> tuple[list[int], float, int, list[Span]] | None:
+        """The best complete path within ``limit``, if any."""
+        live, score = last
         score = score + ends[live]
-        done = score <= limit[-1]
+        done = score <= limit
         if not done.any():
             return None
         live, score = live[done], score[done]
         best = float(score.min())
-        state = int(live[score == best].min())
-        return self._finish(records, state, best)
+        return self._finish(records, int(live[score == best].min()), best)
 
     def _finish(
         self, records: list[tuple[IntArray, IntArray, IntArray]], state: int, best: float
@@ -315,14 +380,17 @@ def _merge_parts(
 
 
 def _allowed_spans(segments: Sequence[Segment]) -> list[Span]:
-    """Every ``(a, k)``: segments ``a .. k`` may be one run (``a + 1 .. k`` weak, one way)."""
+    """Every ``(a, k)``: segments ``a .. k`` may be one run.
+
+    Within a chain of segments each joinable to the one before (a weak turn, the same
+    way), any ``MAX_JOINED`` in a row, and the whole chain: so the cuts at the threshold
+    alone (:func:`without_weak_cuts`) are always among the choices.
+    """
+    heads = [0, *(k for k in range(1, len(segments)) if not _joinable(segments, k))]
     spans = []
-    for k in range(len(segments)):
-        for j in range(1, MAX_JOINED + 1):
-            a = k - j + 1
-            if a < 0:
-                break
-            if a < k and not _joinable(segments, a + 1):
-                break
-            spans.append((a, k))
+    for c0, c1 in zip(heads, [*(h - 1 for h in heads[1:]), len(segments) - 1], strict=True):
+        for k in range(c0, c1 + 1):
+            spans += [(a, k) for a in range(k, max(c0, k - MAX_JOINED + 1) - 1, -1)]
+        if c1 - c0 + 1 > MAX_JOINED:
+            spans.append((c0, c1))
     return spans
