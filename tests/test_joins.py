@@ -90,7 +90,7 @@ def brute_force(
     best = np.inf
     for spans in span_choices(segments):
         merged = merge(segments, spans)
-        moves = hmap.moves(max_length_m=longest_run_m(segments) * MAX_JOINED)
+        moves = hmap.moves(max_length_m=longest_run_m(without_weak_cuts(segments)))
         try:
             _, score, _ = viterbi(hmap, moves, merged, starts, metric, open_end=open_end)
         except SnapError:
@@ -113,7 +113,7 @@ def test_the_optimum_over_every_choice_of_joins(
         walk = random_walk(hmap, 2 + seed, rng=rng, allow_u_turns=True)
         segs = with_weak_cuts(noisy_segments(hmap, walk, rng, 0.2, 0.5), rng, 4)
         starts = list(start_at_node(hmap, hmap.ids[walk[0]]))
-        moves = hmap.moves(max_length_m=longest_run_m(segs) * MAX_JOINED)
+        moves = hmap.moves(max_length_m=longest_run_m(without_weak_cuts(segs)))
         want = brute_force(hmap, segs, starts, METRICS[metric], open_end=open_end)
         _path, score, _k, spans = optimum_with_joins(
             hmap, moves, segs, starts, METRICS[metric], open_end=open_end, compiled=compiled
@@ -318,3 +318,28 @@ def test_a_bad_method_name_is_a_snap_error() -> None:
     odo = legs_odometry((0.0, 20.0), (np.pi / 2, 15.0))
     with pytest.raises(SnapError, match="method: expected one of"):
         snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0), method="Global")
+
+
+@pytest.mark.parametrize("compiled", BACKENDS)
+def test_the_optimum_over_long_chains_of_weak_cuts(compiled: bool) -> None:
+    hmap = grid(4)
+    for seed in range(12):
+        rng = np.random.default_rng(100 + seed)
+        walk = random_walk(hmap, 3, rng=rng)
+        base = noisy_segments(hmap, walk, rng, 0.2, 0.4)
+        pieces: list[Segment] = []
+        for s in base:  # each hallway run in 1-3 pieces with swerves between
+            n = int(rng.integers(1, 4))
+            for i in range(n):
+                turn = s.turn_rad if i == 0 else float(rng.uniform(-0.6, 0.6))
+                weak = i > 0 or (bool(pieces) and rng.random() < 0.3)
+                k = len(pieces)
+                pieces.append(Segment(k, s.length_m / n, turn, k, k + 1, k, k + 1, weak))
+        starts = list(start_at_node(hmap, hmap.ids[walk[0]]))
+        moves = hmap.moves(max_length_m=longest_run_m(without_weak_cuts(pieces)))
+        for open_end in (False, True):
+            want = brute_force(hmap, pieces, starts, gaussian_cost, open_end=open_end)
+            _, score, _, _ = optimum_with_joins(
+                hmap, moves, pieces, starts, gaussian_cost, open_end=open_end, compiled=compiled
+            )
+            assert score == pytest.approx(want, rel=1e-9, abs=1e-9)
