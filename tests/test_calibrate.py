@@ -1,16 +1,24 @@
 from __future__ import annotations
 
+import functools
 from importlib import resources
 
 import numpy as np
 import pytest
 
 from conftest import toy_map
-from hallsnap import OdometryNoise, snap_odometry, start_at_node, walk_odometry
+from hallsnap import (
+    HallwayMap,
+    Odometry,
+    OdometryNoise,
+    snap_odometry,
+    start_at_node,
+    walk_odometry,
+)
 from hallsnap.calibrate import Calibration, Estimate, calibrate, correct, estimate_systematic
 from hallsnap.io import read_map
 from hallsnap.pipeline import route_ids
-from hallsnap.simulate import random_walk
+from hallsnap.simulate import random_walk, simulate_walk
 
 SENSOR = OdometryNoise(
     motion_scale=1.04,
@@ -97,3 +105,31 @@ def test_corrections_that_fit_worse_are_refused(rng: np.random.Generator) -> Non
     assert done.corrected.result.score > done.first.result.score
     assert not done.accepted
     assert done.match is done.first
+
+
+def test_a_swerve_joined_across_is_no_reason_to_correct() -> None:
+    """A swerve mid-hallway, joined across by the search, biases the estimate; refused.
+
+    A correction that reads the swerve as smaller lowers what joining across it costs,
+    not how well the path fits the map.
+    """
+    n = 5
+    points = [(f"{r}_{c}", 10.0 * c, 10.0 * r) for r in range(n) for c in range(n)]
+    halls = [(f"{r}_{c}", f"{r}_{c + 1}") for r in range(n) for c in range(n - 1)]
+    halls += [(f"{r}_{c}", f"{r + 1}_{c}") for r in range(n - 1) for c in range(n)]
+    hmap = HallwayMap.from_records(points, halls)
+    walk = ["0_0", "0_1", "0_2", "0_3", "0_4", "1_4", "2_4", "2_3", "2_2", "2_1", "3_1"]
+    odo = simulate_walk(hmap, walk, rng=np.random.default_rng(1)).odometry
+    dr = odo.dr.copy()
+    travelled = np.cumsum(np.abs(odo.dm))
+    for at_m, turn in ((64.0, 0.7), (68.5, -0.7)):  # on the spot, 4.5 m apart
+        i = int(np.searchsorted(travelled, at_m))
+        dr[i : i + 20] += turn / 20
+    starts = start_at_node(hmap, "0_0", 0.0)
+    done = calibrate(
+        Odometry(odo.t, odo.dm, dr), functools.partial(snap_odometry, hmap, starts=starts)
+    )
+    assert any(s.joined_turns_rad for s in done.first.segments)
+    assert not done.accepted
+    assert done.match is done.first
+    assert route_ids(done.match) == walk

@@ -343,3 +343,18 @@ def test_the_optimum_over_long_chains_of_weak_cuts(compiled: bool) -> None:
                 hmap, moves, pieces, starts, gaussian_cost, open_end=open_end, compiled=compiled
             )
             assert score == pytest.approx(want, rel=1e-9, abs=1e-9)
+
+
+def test_each_segment_reports_what_its_joins_cost() -> None:
+    hmap = toy_map("grid")
+    rng = np.random.default_rng(21)
+    walk = random_walk(hmap, 6, rng=rng)
+    segs = with_weak_cuts(noisy_segments(hmap, walk, rng, 0.05, 0.1), rng, 4)
+    starts = start_at_node(hmap, hmap.ids[walk[0]], float(walk_headings(hmap, walk)[0]))
+    for method in ("global", "beam", "greedy"):
+        result = snap(hmap, segs, starts, method=method, metric="gaussian")
+        for s in result.segments:
+            want = join_costs(gaussian_cost, abs(s.segment.length_m), s.segment.joined_turns_rad)
+            assert s.join_cost == pytest.approx(want)
+            assert s.cost >= s.join_cost
+        assert any(s.join_cost > 0 for s in result.segments)

@@ -318,10 +318,19 @@ def calibrate(
         if _settled(more, tolerance):
             break
         applied = history[-1]
-    accepted = match.result.score <= first.result.score and _plausible(applied)
+    accepted = _fit(match) <= _fit(first) and _plausible(applied)
     return Calibrated(
         match if accepted else first, applied, tuple(history), first, match, accepted
     )
+
+
+def _fit(match: PathMatch) -> float:
+    """How well a snap fits, without what its joined weak turns cost.
+
+    A correction that reads a swerve inside a segment as smaller lowers the cost of
+    joining across it, without fitting the map any better.
+    """
+    return match.result.score - sum(s.join_cost for s in match.result.segments)
 
 
 def _plausible(c: Calibration) -> bool:

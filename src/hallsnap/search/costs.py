@@ -108,9 +108,11 @@ def assemble(
             metric, float(lengths[-1]), float(turns[-1]), hm[-1:], hr[-1:], open_end=True
         )[0]
     cost[-1] += float(end_costs(hmap, moves.end[m[-1:]], open_end=open_end)[0])
-    for k, segment in enumerate(segments):
-        if segment.joined_turns_rad:
-            cost[k] += join_costs(metric, float(lengths[k]), segment.joined_turns_rad)
+    joins = [
+        join_costs(metric, float(d), s.joined_turns_rad)
+        for s, d in zip(segments, lengths, strict=True)
+    ]
+    cost += joins
     where = np.vstack([start.xy_m[None, :], hmap.xy_m[moves.end[m[:-1]]]])
     last = len(segments) - 1
     return tuple(
@@ -125,8 +127,9 @@ def assemble(
             d_m,
             d_r,
             open_end and k == last,
+            join_cost=j,
         )
-        for k, (segment, k_move, h_m, h_r, c, d_m, d_r) in enumerate(
+        for k, (segment, k_move, h_m, h_r, c, d_m, d_r, j) in enumerate(
             zip(
                 segments,
                 m.tolist(),
@@ -135,6 +138,7 @@ def assemble(
                 cost.tolist(),
                 lengths.tolist(),
                 turns.tolist(),
+                joins,
                 strict=True,
             )
         )

@@ -64,6 +64,7 @@ def greedy_snap(
             cost = cost + end_costs(hmap, moves.end[idx], open_end=open_end)
         j = int(np.argmin(cost))
         m = int(idx[j])
+        extra = join_costs(metric, dm, segment.joined_turns_rad)
         out.append(
             SnappedSegment(
                 segment,
@@ -72,10 +73,11 @@ def greedy_snap(
                 where,
                 float(hm[j]),
                 float(hr[j]),
-                float(cost[j]) + join_costs(metric, dm, segment.joined_turns_rad),
+                float(cost[j]) + extra,
                 dm,
                 dr,
                 last_open,
+                join_cost=extra,
             )
         )
         node, heading = int(moves.end[m]), float(moves.heading_in_rad[m])

@@ -213,7 +213,7 @@ class _Problem:
         self.args: dict[Span, tuple[float, float, float, bool]] = {}
         for a, k in spans:
             dm = float(lengths[a : k + 1].sum())
-            extra = join_costs(metric, dm, [float(r) for r in turns[a + 1 : k + 1]])
+            extra = join_costs(metric, dm, merge(segments, [(a, k)])[0].joined_turns_rad)
             last = open_end and k == self.n - 1
             if a == 0:
                 score, choice = first_step(

@@ -45,6 +45,9 @@ class SnappedSegment:
         it came back (only the first if the log ends off the map); ``hm_m`` is the
         distance between them, ``dm_m`` its travel, and
         ``hr_rad`` NaN.  Its corrections are NaN: it was not matched to a hallway.
+    join_cost : float
+        Of ``cost``, what the weak turns the segment was joined across cost
+        (:func:`~hallsnap.search.costs.join_costs`); 0 for most.
     """
 
     segment: Segment
@@ -58,6 +61,7 @@ class SnappedSegment:
     dr_rad: float
     open_end: bool = False
     off_map: bool = False
+    join_cost: float = 0.0
 
     def __post_init__(self) -> None:
         xy = np.array(self.start_xy_m, dtype=np.float64)
