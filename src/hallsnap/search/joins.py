@@ -16,7 +16,9 @@ noise.
 
 :func:`optimum_with_joins` is the global search over both at once: dynamic programming
 over arrival states in which the path's step ``k`` may come from step ``k - j`` through a
-run that joins segments ``k - j + 1 .. k`` (``j`` up to ``MAX_JOINED``).  It is pruned as
+run that joins segments ``k - j + 1 .. k`` (``j`` up to ``MAX_JOINED``, or a whole chain of
+weak cuts, so that the cuts at the threshold alone are always among the choices and the
+optimum never scores above greedy's path).  It is pruned as
 :func:`~hallsnap.search.viterbi.viterbi` is, by a lower bound on the rest of the walk
 that also counts the joined runs, so it stays exact.  :func:`merge` makes the segments of
 the path it found, with :attr:`~hallsnap.Segment.joined_turns_rad` set, so that every
@@ -24,7 +26,8 @@ search scores them the same way (:func:`~hallsnap.search.costs.join_costs`).
 
 Examples
 --------
-A 20 m hallway with a bend at its middle, and a weak cut there: joining is cheaper.
+A 20 m hallway with a weak cut halfway along it (a 0.3 rad swerve): joining is cheaper
+than a turn.
 
 >>> import numpy as np
 >>> from hallsnap import HallwayMap, Segment, start_at_node
