@@ -20,7 +20,7 @@ from hallsnap import (
 )
 from hallsnap.corridors import WEAK_TURN_FRACTION, turn_threshold_rad
 from hallsnap.pipeline import route_alternatives
-from hallsnap.search import longest_run_m
+from hallsnap.search import joins, longest_run_m
 from hallsnap.search.costs import assemble, join_costs
 from hallsnap.search.joins import (
     MAX_JOINED,
@@ -358,3 +358,21 @@ def test_each_segment_reports_what_its_joins_cost() -> None:
             assert s.join_cost == pytest.approx(want)
             assert s.cost >= s.join_cost
         assert any(s.join_cost > 0 for s in result.segments)
+
+
+def test_the_same_optimum_without_keeping_the_costs(monkeypatch: pytest.MonkeyPatch) -> None:
+    hmap = grid(4)
+    cases = []
+    for seed in range(6):
+        rng = np.random.default_rng(300 + seed)
+        walk = random_walk(hmap, 5, rng=rng)
+        segs = with_weak_cuts(noisy_segments(hmap, walk, rng, 0.2, 0.4), rng, 4)
+        starts = list(start_at_node(hmap, hmap.ids[walk[0]]))
+        moves = hmap.moves(max_length_m=longest_run_m(without_weak_cuts(segs)))
+        cases.append((segs, starts, moves))
+    kept = [optimum_with_joins(hmap, m, s, st, gaussian_cost, open_end=True) for s, st, m in cases]
+    monkeypatch.setattr(joins, "KEEP_CELLS", 0)
+    again = [
+        optimum_with_joins(hmap, m, s, st, gaussian_cost, open_end=True) for s, st, m in cases
+    ]
+    assert again == kept

@@ -59,7 +59,7 @@ from hallsnap.search.kernels import Graph, advance, compiled_available
 from hallsnap.search.metrics import Metric
 from hallsnap.search.start import Start
 from hallsnap.search.states import FirstMoves, StateSpace, final_costs, first_moves
-from hallsnap.search.viterbi import first_step
+from hallsnap.search.viterbi import GROWTH, KEEP_CELLS, PASSES, ROUNDING, first_step
 from hallsnap.segment import Segment
 
 __all__ = [
@@ -75,10 +75,6 @@ IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 
 MAX_JOINED = 3  # segments one run may join, at most (but for a whole chain of weak cuts)
-KEEP_CELLS = 8_000_000  # span costs kept between passes, at most
-ROUNDING = 1e-9  # relative slack on every bound
-GROWTH = 4.0  # a pass whose frontier dies loosens the bound this much
-PASSES = 8  # bounded passes before an unbounded one
 
 Span = tuple[int, int]
 
