@@ -121,9 +121,10 @@ def snap_odometry(
     ``WEAK_TURN_FRACTION`` (0.8) of ``min_turn_rad`` (``segment_turns``'
     ``weak_turn_rad``), and decides for each whether it is a turn
     (:mod:`hallsnap.search.joins`): a real turn misread by more than half its size is
-    then not lost.  At the paper's noise, raw level of the robustness study, that takes
-    the global search from 85.7 to 87.3 % on the office map, 83.0 to 86.7 % on an 8 x 8
-    grid and 81.0 to 88.3 % on the corridors map; on the real logs nothing changes
+    then not lost.  At the paper's noise, raw level of the robustness study (seed 1, 300
+    walks), that takes the global search from 86.0 to 87.7 % on the office map, 81.0 to
+    87.3 % on an 8 x 8 grid and 79.3 to 88.0 % on the corridors map; on the real logs
+    nothing changes
     (aces 100 %, intel 32 %, fr079 13 % within 2 m).  Greedy and beam search get the
     turns at ``min_turn_rad`` only.
 
