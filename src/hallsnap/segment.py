@@ -30,6 +30,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -164,7 +165,12 @@ def segment_turns(
             f"weak_turn_rad: expected a positive number or None, got {weak_turn_rad}"
         )
     track = _track(odometry)
-    cut = {"window_s": window_s, "min_length_m": min_length_m, "settle_m": settle_m}
+    cut: dict[str, Any] = {
+        "window_s": window_s,
+        "min_length_m": min_length_m,
+        "settle_m": settle_m,
+        "windows": {},
+    }
     strong = _segments(odometry, track, min_turn_rad, slow_window_s, **cut)
     if weak_turn_rad is None or weak_turn_rad >= min_turn_rad:
         return strong
@@ -181,10 +187,18 @@ def _segments(
     window_s: float,
     min_length_m: float,
     settle_m: float,
+    windows: dict[float, Any],
 ) -> tuple[Segment, ...]:
-    """:func:`segment_turns` at one threshold, on the log's track."""
+    """:func:`segment_turns` at one threshold, on the log's track.
+
+    ``windows`` keeps the track's windowed rotations between thresholds.
+    """
     turns = detect_turns(
-        track, window_s=window_s, min_turn_rad=min_turn_rad, slow_window_s=slow_window_s
+        track,
+        window_s=window_s,
+        min_turn_rad=min_turn_rad,
+        slow_window_s=slow_window_s,
+        windows=windows,
     )
     turns, rotations = consolidate(
         track, turns, min_turn_rad=min_turn_rad, min_length_m=min_length_m, settle_m=settle_m

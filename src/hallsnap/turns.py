@@ -173,19 +173,36 @@ def _window_rotation(heading: FloatArray, lo: Counts, hi: Counts) -> FloatArray:
     np.subtract(
         heading[a + hi.shift : b + hi.shift], heading[a + lo.shift : b + lo.shift], out=out[a:b]
     )
-    edges = np.concatenate([np.arange(a), np.arange(b, n)]).astype(np.int64)
-    fix = np.union1d(np.union1d(lo.fixed, hi.fixed), edges)
+    mask = np.zeros(n, dtype=bool)  # the exceptions of either, and the edges
+    mask[lo.fixed] = True
+    mask[hi.fixed] = True
+    mask[:a] = True
+    mask[b:] = True
+    fix = np.flatnonzero(mask)
     out[fix] = heading[hi.at(fix)] - heading[lo.at(fix)]
     return out
 
 
 def detect_turns(
-    track: Track, *, window_s: float, min_turn_rad: float, slow_window_s: float | None
+    track: Track,
+    *,
+    window_s: float,
+    min_turn_rad: float,
+    slow_window_s: float | None,
+    windows: dict[float, tuple[FloatArray, Counts, Counts]] | None = None,
 ) -> list[Turn]:
-    """Turns found by the narrow window, plus slow ones only the wide window sees."""
-    turns = _find_turns(*_windowed(track, window_s), min_turn_rad)
+    """Turns found by the narrow window, plus slow ones only the wide window sees.
+
+    ``windows`` keeps the windowed rotations of ``track`` by width, for another call on
+    the same track (at another threshold).
+    """
+    kept = {} if windows is None else windows
+    for width in (window_s, max(slow_window_s or window_s, window_s)):
+        if width not in kept:
+            kept[width] = _windowed(track, width)
+    turns = _find_turns(*kept[window_s], min_turn_rad)
     if slow_window_s is not None:
-        wide = _windowed(track, max(slow_window_s, window_s))
+        wide = kept[max(slow_window_s, window_s)]
         turns = _add_disjoint(turns, _find_turns(*wide, min_turn_rad))
     return turns
 

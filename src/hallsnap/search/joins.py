@@ -229,6 +229,19 @@ class _Problem:
         self.rest = self._rest(spans)
         born_end = max((k for _, k in self.born), default=-1)
         self.need = self._earliest_needed(spans, born_end)
+        # plain steps (only their own segment, not from the start) go in blocks, which
+        # end where a longer span starts from the frontier
+        self.simple = np.array(
+            [
+                self.ending[k] == [(k, k)] and k > 0 and (k, k) not in self.born
+                for k in range(self.n)
+            ],
+            dtype=bool,
+        )
+        self.kept = np.zeros(self.n, dtype=bool)
+        for a, k in spans:
+            if k > a > 0:
+                self.kept[a - 1] = True
 
     def row(self, span: Span) -> FloatArray:
         """The cost of every kind of run for the segments of ``span`` joined."""
@@ -292,30 +305,52 @@ class _Problem:
         frontier: list[tuple[IntArray, FloatArray]] = []
         records: list[tuple[IntArray, IntArray, IntArray]] = []  # states, span length, back
         alive = np.zeros(self.n, dtype=np.int64)  # live states per step
-        for k in range(self.n):
-            parts = []
-            for span in self.ending[k]:
-                j = k - span[0] + 1
-                if span in self.born:
-                    live, score, choice = self.born[span]
-                    parts.append((live, score, choice, j))
-                elif frontier[span[0] - 1][0].size:
-                    live, score = frontier[span[0] - 1]
-                    new, total, back, _ = advance(
-                        self.graph,
-                        self.row(span)[None, :],
-                        np.array([np.inf]),
-                        live,
-                        score,
-                        compiled=fast,
-                    )
-                    parts.append((new, total, back.astype(np.int64), j))
-            frontier.append(_merge_parts(parts, limit[k], records))
-            alive[k] = frontier[-1][0].size
-            start = self.need[k]
-            if k < self.n - 1 and start >= 0 and not alive[start : k + 1].any():
+        k = 0
+        while k < self.n:
+            if self.simple[k]:  # a block of plain steps, in one kernel call
+                e = k
+                while e + 1 < self.n and self.simple[e + 1] and not self.kept[e]:
+                    e += 1
+                live, score = frontier[k - 1]
+                rows = np.vstack([self.row((j, j)) for j in range(k, e + 1)])
+                live, score, back, counts = advance(
+                    self.graph, rows, limit[k : e + 1], live, score, compiled=fast
+                )
+                records.extend(_block_records(self.graph, back, counts, e - k + 1))
+                frontier.extend([_NONE] * (e - k) + [(live, score)])
+                alive[k : e + 1] = counts[: e - k + 1] if counts.size else 0
+            else:
+                e = k
+                frontier.append(_merge_parts(self._parts(k, frontier, fast), limit[k], records))
+                alive[k] = frontier[-1][0].size
+            start = self.need[e]
+            if e < self.n - 1 and start >= 0 and not alive[start : e + 1].any():
                 return None  # no later step can be reached
+            k = e + 1
         return self._best(frontier[-1], records, ends, limit[-1])
+
+    def _parts(
+        self, k: int, frontier: list[tuple[IntArray, FloatArray]], fast: bool
+    ) -> list[tuple[IntArray, FloatArray, IntArray, int]]:
+        """The candidates for step ``k``: from the start, and through each span ending there."""
+        parts = []
+        for span in self.ending[k]:
+            j = k - span[0] + 1
+            if span in self.born:
+                live, score, choice = self.born[span]
+                parts.append((live, score, choice, j))
+            elif frontier[span[0] - 1][0].size:
+                live, score = frontier[span[0] - 1]
+                new, total, back, _ = advance(
+                    self.graph,
+                    self.row(span)[None, :],
+                    np.array([np.inf]),
+                    live,
+                    score,
+                    compiled=fast,
+                )
+                parts.append((new, total, back.astype(np.int64), j))
+        return parts
 
     def _best(
         self,
@@ -354,6 +389,25 @@ class _Problem:
             state = int(self.space.src[b])
             k -= j
         return path[::-1], best, start, spans[::-1]
+
+
+_NONE = (np.zeros(0, dtype=np.int64), np.zeros(0))  # a frontier no span starts from
+
+
+def _block_records(
+    graph: Graph, back: NDArray[np.int32], counts: IntArray, steps: int
+) -> list[tuple[IntArray, IntArray, IntArray]]:
+    """The records of a block of plain steps: per step, its states (sorted) and back."""
+    out = []
+    end = 0
+    for i in range(steps):
+        size = int(counts[i]) if i < counts.size else 0
+        b = back[end : end + size].astype(np.int64)
+        end += size
+        states = graph.dest[b]
+        order = np.argsort(states, kind="stable")
+        out.append((states[order], np.ones(size, dtype=np.int64), b[order]))
+    return out
 
 
 def _merge_parts(
