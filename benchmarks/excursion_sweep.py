@@ -3,15 +3,12 @@
 Run from the repository root::
 
     python benchmarks/excursion_sweep.py              # aces, intel, fr079
-    python benchmarks/excursion_sweep.py --no-carry   # landings not carried on (as before)
 
 For each setting of :func:`hallsnap.search.excursions.snap_excursions` (as is; the cost of
 an excursion, its cost per metre and its landing spread at half and 1.5 times; at most 4
 or 12 chords per excursion), ``snap_odometry(..., excursions=True, open_end=True)`` from
 the first ground-truth pose, and the share of ground-truth keyframes within 2 m (all / on
-corridors), as in ``benchmarks/real_logs.py``.  ``--no-carry`` places the excursions
-without carrying their landing remainder (:mod:`hallsnap.excursion_path`).  A markdown
-table goes to stdout.
+corridors), as in ``benchmarks/real_logs.py``.  A markdown table goes to stdout.
 """
 
 from __future__ import annotations
@@ -25,7 +22,6 @@ from typing import Any
 import numpy as np
 
 import hallsnap
-import hallsnap.excursion_path as excursion_path
 import hallsnap.pipeline as pipeline
 from hallsnap.search import excursions
 
@@ -50,15 +46,8 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--logs", default=",".join(LOGS), help="comma-separated, of " + ",".join(LOGS))
     ap.add_argument("--data", type=Path, default=DATA)
-    ap.add_argument("--no-carry", action="store_true", help="landings not carried on")
     args = ap.parse_args(argv)
     logs = [load_log(name, args.data) for name in args.logs.split(",")]
-    if args.no_carry:
-        setattr(  # noqa: B010 (a monkeypatch, on purpose)
-            excursion_path,
-            "_carried_ends",
-            lambda hmap, result, *_: np.zeros((len(result.segments), 2)),
-        )
     search = excursions.snap_excursions
     print("| setting | " + " | ".join(log.name for log in logs) + " |")
     print("|---|" + "---:|" * len(logs))

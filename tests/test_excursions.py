@@ -405,36 +405,3 @@ def test_starts_a_whole_turn_apart_are_one_heading(monkeypatch: pytest.MonkeyPat
     turned = dataclasses.replace(start, heading_rad=2 * np.pi)
     snap_odometry(CORRIDOR, _room_visit(), [start, turned], excursions=True)
     assert calls == [0.0]
-
-
-@pytest.mark.parametrize("through", [False, True])
-def test_a_landing_between_turnaround_points_is_carried_on(through: bool) -> None:
-    """A room visit that comes back 2.5 m further on lands at 12.5 m, not on a 1 m point.
-
-    The run after it keeps the offset, also through an intersection it passes straight.
-    """
-    q = np.pi / 2
-    points = [("A", 0, 0), ("B", 40, 0)] + ([("C", 20, 0), ("D", 20, -8)] if through else [])
-    halls = [("A", "C"), ("C", "B"), ("C", "D")] if through else [("A", "B")]
-    hmap = HallwayMap.from_records(points, halls)
-    odo = legs_odometry((0.0, 10.0), (q, 3.0), (-q, 2.5), (-q, 3.0), (q, 10.0))
-    run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0), excursions=True, open_end=True)
-    assert [s.off_map for s in run.result.segments] == [False, True, False]
-    x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
-    assert np.abs(run.path.x - x).max() < 1e-6
-    assert np.abs(run.path.y - y).max() < 1e-6
-
-
-def test_a_run_that_ends_at_an_intersection_ends_there() -> None:
-    """After a landing off the 1 m points, a turn at an intersection is placed at it."""
-    q = np.pi / 2
-    hmap = HallwayMap.from_records(
-        [("A", 0, 0), ("C", 22, 0), ("D", 22, -10)], [("A", "C"), ("C", "D")]
-    )
-    odo = legs_odometry((0.0, 10.0), (q, 3.0), (-q, 2.5), (-q, 3.0), (q, 9.6), (-q, 8.0))
-    run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0), excursions=True, open_end=True)
-    ids = [run.hmap.ids[s.nodes[-1]] for s in run.result.segments]
-    assert "C" in ids
-    k = ids.index("C")
-    at = run.result.segments[k].segment.i_end - 1
-    assert np.hypot(run.path.x[at] - 22.0, run.path.y[at]) < 1e-6

@@ -7,21 +7,6 @@ the device left with, and bent, in proportion to the samples, so that they end w
 excursion landed (not bent if the log ends off the map).  The path is on the map except
 during excursions.
 
-The search lands an excursion on the nearest map point, a turnaround point every metre or
-so, and the next excursion leaves from there: the remainder is dropped every time, and
-through a chain of room visits along one corridor it adds up (on the real fr079 log, to
--2 to -4.5 m late in the log).  So the placement lands each excursion where its dead
-reckoning puts it, from where the one before landed, projected onto the landing point's
-hallway, and carries that offset along the corridor through the runs and turnaround
-points that follow, until a run ends at an intersection or turns off the corridor.  Each
-point stays within half a spacing of the one the search chose: its decisions are refined,
-not overruled.  On fr079 that takes ``--excursions``
-from 45 to 47 % of the keyframes within 2 m (64 to 65 % on corridors), and on average over
-nine settings of the search (as is, each excursion cost at half or 1.5 times, at most 4
-or 12 chords) from 30 to 31 % (45 to 47 %); aces and intel are unchanged in all nine.
-Carried without that bound it reaches 51 % (72 %) by default, but one setting of the sweep
-falls from 25 to 8 %.
-
 Examples
 --------
 >>> import numpy as np
@@ -53,15 +38,11 @@ from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, run_polyline
 from hallsnap.search.result import SnapResult
-from hallsnap.turnarounds import hallway_ends
 
 __all__ = ["place_excursions"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-STRAIGHT_DEG = 10.0  # a landing's offset is carried on through hallways this much in line
-SIN_STRAIGHT = float(np.sin(np.radians(STRAIGHT_DEG)))
 
 
 def place_excursions(hmap: HallwayMap, odometry: Odometry, result: SnapResult) -> SnappedPath:
@@ -85,8 +66,6 @@ def place_excursions(hmap: HallwayMap, odometry: Odometry, result: SnapResult) -
     """
     track = _Track.of(odometry, result)
     vx, vy, v_arc, seg_vertex = run_polyline(hmap, result)
-    turn = _turns_into_map(hmap, result, track)
-    vx, vy = _carried(hmap, result, track, turn, np.column_stack([vx, vy]), v_arc, seg_vertex)
     share = track.share()
     arc = v_arc[seg_vertex[:-1]][track.piece] + share * np.diff(v_arc[seg_vertex])[track.piece]
     px, py = np.interp(arc, v_arc, vx), np.interp(arc, v_arc, vy)
@@ -94,8 +73,9 @@ def place_excursions(hmap: HallwayMap, odometry: Odometry, result: SnapResult) -
     off = track.off[track.piece]
     inside = np.flatnonzero(off)
     if inside.size:
+        turn = _turns_into_map(hmap, result, track)
         px[inside], py[inside], heading[inside] = _off_map(
-            np.column_stack([vx, vy]), seg_vertex, result, track, turn, share, inside
+            hmap, result, track, turn, share, inside
         )
     reached = np.searchsorted(np.maximum.accumulate(arc), v_arc - 1e-9, side="left")
     vt = odometry.t[np.minimum(reached, arc.size - 1)]
@@ -203,8 +183,7 @@ def _turns_into_map(hmap: HallwayMap, result: SnapResult, track: _Track) -> Floa
 
 
 def _off_map(
-    vertices: FloatArray,
-    seg_vertex: IntArray,
+    hmap: HallwayMap,
     result: SnapResult,
     track: _Track,
     turn: FloatArray,
@@ -213,97 +192,22 @@ def _off_map(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Poses of the samples ``inside`` excursions: dead reckoning, bent to land.
 
-    An excursion leaves from its run vertex and lands on the next (``vertices``, as
-    placed); ``share`` is how far along its excursion each sample is, by travel.
+    ``share`` is how far along its excursion each sample is, by travel.
     """
     k = track.piece[inside]
     c, s = np.cos(turn[k]), np.sin(turn[k])
     moved = track.moved()[inside]
     qx, qy = c * moved[:, 0] - s * moved[:, 1], s * moved[:, 0] + c * moved[:, 1]
     last = _last_of_each(track.piece, inside)
-    left, landed = vertices[seg_vertex[k]], vertices[seg_vertex[k + 1]]
-    miss = landed - left - np.column_stack([qx[last], qy[last]])
+    left = np.array([p.nodes[0] for p in result.segments])[k]
+    landed = np.array([p.nodes[-1] for p in result.segments])[k]
+    miss = hmap.xy_m[landed] - hmap.xy_m[left] - np.column_stack([qx[last], qy[last]])
     came_back = np.array([len(p.nodes) > 1 for p in result.segments])[k]
     miss[~came_back] = 0.0  # the log ends off the map: nowhere to land
     f = share[inside]
-    x = left[:, 0] + qx + f * miss[:, 0]
-    y = left[:, 1] + qy + f * miss[:, 1]
+    x = hmap.xy_m[left, 0] + qx + f * miss[:, 0]
+    y = hmap.xy_m[left, 1] + qy + f * miss[:, 1]
     return x, y, track.theta[inside] + turn[k]
-
-
-def _carried(
-    hmap: HallwayMap,
-    result: SnapResult,
-    track: _Track,
-    turn: FloatArray,
-    vertices: FloatArray,
-    v_arc: FloatArray,
-    seg_vertex: IntArray,
-) -> tuple[FloatArray, FloatArray]:
-    """The run vertices with every excursion's landing remainder carried (module notes).
-
-    Each piece's vertices move by the shifts of its two ends, in proportion to arc
-    length, so that its samples (placed by the same proportion) move with them.
-    """
-    ends = _carried_ends(hmap, result, track, turn, vertices[0])
-    shift = np.zeros_like(vertices)
-    before = np.zeros(2)
-    for k in range(len(result.segments)):
-        i0, i1 = int(seg_vertex[k]), int(seg_vertex[k + 1])
-        if i1 > i0:
-            span = v_arc[i1] - v_arc[i0]
-            f = (v_arc[i0 : i1 + 1] - v_arc[i0]) / span if span > 0 else np.ones(i1 - i0 + 1)
-            shift[i0 : i1 + 1] = (1 - f)[:, None] * before + f[:, None] * ends[k]
-        before = ends[k]
-    moved = vertices + shift
-    return moved[:, 0], moved[:, 1]
-
-
-def _carried_ends(
-    hmap: HallwayMap, result: SnapResult, track: _Track, turn: FloatArray, start: FloatArray
-) -> FloatArray:
-    """Per piece, how far its end moves: the landing remainder, carried along a corridor.
-
-    An excursion lands where its dead reckoning, from where the piece before it ended,
-    meets its landing point's hallway; a run ending on a hallway in line with it (within
-    ``STRAIGHT_DEG``) moves by as much.  Either stays within half the spacing of the point
-    the search chose (whose choice it only refines) and within its hallway; a piece
-    ending at an intersection, or on a hallway at an angle, ends where the search has it.
-    """
-    shift = np.zeros((len(result.segments), 2))
-    carry = np.zeros(2)  # the offset being carried, along the corridor
-    at = start
-    for k, p in enumerate(result.segments):
-        if len(p.nodes) < 2:
-            break  # the log ends off the map
-        end = p.nodes[-1]
-        grid = hmap.xy_m[end]
-        if not hmap.turnaround[end]:
-            carry = np.zeros(2)
-        else:
-            a, b = hallway_ends(hmap, end)
-            origin, length = hmap.xy_m[a], float(np.hypot(*(hmap.xy_m[b] - hmap.xy_m[a])))
-            u = (hmap.xy_m[b] - origin) / length
-            s_grid = float((grid - origin) @ u)
-            if p.off_map:
-                c, s = np.cos(turn[k]), np.sin(turn[k])
-                d = track.after[track.hi[k] - 1] - track.before[track.lo[k]]
-                reach = at + np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
-                carry = u * (float((reach - origin) @ u) - s_grid)
-            elif abs(u[0] * carry[1] - u[1] * carry[0]) > SIN_STRAIGHT * np.hypot(*carry):
-                carry = np.zeros(2)  # turned off the corridor
-            half = 0.5 * _spacing_at(hmap, end)
-            along = float(np.clip(carry @ u, max(-half, -s_grid), min(half, length - s_grid)))
-            carry = shift[k] = u * along
-        at = grid + shift[k]
-    return shift
-
-
-def _spacing_at(hmap: HallwayMap, node: int) -> float:
-    """The distance from turnaround point ``node`` to the nearer of its two neighbours."""
-    h = hmap.hallways
-    near = np.r_[h[h[:, 0] == node, 1], h[h[:, 1] == node, 0]]
-    return float(np.hypot(*(hmap.xy_m[near] - hmap.xy_m[node]).T).min())
 
 
 def _last_of_each(piece: IntArray, inside: IntArray) -> IntArray:

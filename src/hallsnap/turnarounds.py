@@ -27,7 +27,6 @@ __all__ = [
     "Turnaround",
     "anchor_starts",
     "excursion_jumps",
-    "hallway_ends",
     "route_of",
     "turnarounds",
     "waypoints",
@@ -168,7 +167,7 @@ def turnarounds(match: PathMatch) -> tuple[Turnaround, ...]:
     out = []
     for k in found.tolist():
         node = nodes[k]
-        first, second = hallway_ends(hmap, node)
+        first, second = _hallway_ends(hmap, node)
         xy = hmap.xy_m[node]
         out.append(
             Turnaround(
@@ -220,7 +219,7 @@ def _reversals(nodes: Sequence[int], jumps: Collection[int] = ()) -> list[bool]:
     return [False, *inner, False] if len(nodes) > 1 else [False]
 
 
-def hallway_ends(hmap: HallwayMap, node: int) -> tuple[int, int]:
+def _hallway_ends(hmap: HallwayMap, node: int) -> tuple[int, int]:
     """The intersections at the ends of the hallway turnaround point ``node`` lies on.
 
     The first is the one reached through the piece that ends at ``node`` (with
@@ -252,7 +251,7 @@ def _far_end(hmap: HallwayMap, node: int, other: int) -> int:
 
     ``other`` is one of ``node``'s two neighbours, on the same hallway.
     """
-    first, second = hallway_ends(hmap, node)
+    first, second = _hallway_ends(hmap, node)
     d_other = np.hypot(*(hmap.xy_m[other] - hmap.xy_m[first]))
     d_node = np.hypot(*(hmap.xy_m[node] - hmap.xy_m[first]))
     return first if d_other > d_node else second
