@@ -28,6 +28,7 @@ from hallsnap.cli import main
 from hallsnap.excursion_path import place_excursions
 from hallsnap.geometry import nearest_on_segments
 from hallsnap.io import write_map_json, write_odometry_csv
+from hallsnap.io.results import path_geojson
 from hallsnap.pipeline import route_ids
 from hallsnap.search import excursions
 from hallsnap.search.excursions import chord_cost, snap_excursions
@@ -405,3 +406,80 @@ def test_starts_a_whole_turn_apart_are_one_heading(monkeypatch: pytest.MonkeyPat
     turned = dataclasses.replace(start, heading_rad=2 * np.pi)
     snap_odometry(CORRIDOR, _room_visit(), [start, turned], excursions=True)
     assert calls == [0.0]
+
+
+HALL_40M = ([("A", 0, 0), ("B", 40, 0)], [("A", "B")])
+ROOMS = {
+    # a room visit that comes back 2.5 m further on, between two 1 m points
+    "between points": [(0.0, 10.0), (Q, 3.0), (-Q, 2.5), (-Q, 3.0), (Q, 10.0)],
+    # ... 2.4 m on, then a 3.6 m run and a turn back: the run's own length counts
+    "then back": [(0.0, 10.0), (Q, 3.0), (-Q, 2.4), (-Q, 3.0), (Q, 3.6), (2 * Q, 8.0)],
+    # ... back 0.3 m from where it left: an excursion of no length on the map
+    "back where it left": [(0.0, 10.0), (Q, 3.0), (-Q, 0.3), (-Q, 3.0), (Q, 10.0)],
+    "two rooms": [
+        (0.0, 10.0),
+        (Q, 3.0),
+        (-Q, 2.4),
+        (-Q, 3.0),
+        (Q, 3.6),
+        (Q, 3.0),
+        (-Q, 2.3),
+        (-Q, 3.0),
+        (Q, 6.0),
+    ],
+}
+
+
+def snap_rooms(
+    points: list[tuple[str, float, float]], halls: list[tuple[str, str]], legs: Any
+) -> tuple[Any, Any, Any]:
+    hmap = HallwayMap.from_records(points, halls)
+    odo = legs_odometry(*legs)
+    run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0), excursions=True, open_end=True)
+    x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
+    return run, x, y
+
+
+@pytest.mark.parametrize("name", sorted(ROOMS))
+def test_landings_and_runs_are_placed_where_their_dead_reckoning_puts_them(name: str) -> None:
+    """Noise-free, the path is the truth, though the search's points are 1 m apart."""
+    run, x, y = snap_rooms(*HALL_40M, ROOMS[name])
+    assert any(s.off_map for s in run.result.segments)
+    assert np.hypot(run.path.x - x, run.path.y - y).max() < 1e-6
+    for u in turnarounds(run):  # as placed, at the time it turned back
+        i = int(np.searchsorted(run.path.t, u.t_s))
+        assert u.xy_m == pytest.approx((run.path.x[i], run.path.y[i]), abs=1e-6)
+    for f in path_geojson(run)["features"]:
+        if f["properties"]["kind"] == "excursion":  # leaves from the path, no jump
+            first = np.array(f["geometry"]["coordinates"][:2])
+            assert np.hypot(*(first[1] - first[0])) < 0.2
+
+
+@pytest.mark.parametrize("bend_deg", [0.0, 8.0])
+def test_an_intersection_a_run_passes_stays_where_the_map_has_it(bend_deg: float) -> None:
+    """Refining a landing moves points along their hallways only, and no intersection."""
+    b = np.radians(bend_deg)
+    points = [("A", 0, 0), ("C", 20, 0), ("B", 20 + 20 * np.cos(b), 20 * np.sin(b)), ("D", 20, -8)]
+    halls = [("A", "C"), ("C", "B"), ("C", "D")]
+    run, x, y = snap_rooms(
+        points, halls, [(0.0, 10.0), (Q, 3.0), (-Q, 2.5), (-Q, 3.0), (Q, 7.5), (b, 7.0)]
+    )
+    hmap = run.hmap
+    at = [k for k, n in enumerate(run.result.intersections) if hmap.ids[n] == "C"]
+    assert at
+    for k in at:
+        assert run.path.vertices_xy_m[k] == pytest.approx(hmap.xy_m[hmap.index_of("C")])
+    on = ~run.path.off_map
+    samples = np.column_stack([run.path.x, run.path.y])[on]
+    for xy in (samples, run.path.vertices_xy_m):
+        gap = np.min(
+            [_to_segment(xy, hmap.xy_m[i], hmap.xy_m[j]) for i, j in hmap.hallways], axis=0
+        )
+        assert gap.max() < 1e-9
+    assert np.hypot(run.path.x - x, run.path.y - y).max() <= 0.5 + 1e-9  # half a spacing
+
+
+def _to_segment(p: Any, a: Any, b: Any) -> Any:
+    d = b - a
+    t = np.clip(((p - a) @ d) / (d @ d), 0.0, 1.0)
+    return np.hypot(*(p - (a + t[:, None] * d)).T)

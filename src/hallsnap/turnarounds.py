@@ -27,6 +27,7 @@ __all__ = [
     "Turnaround",
     "anchor_starts",
     "excursion_jumps",
+    "hallway_ends",
     "route_of",
     "turnarounds",
     "waypoints",
@@ -167,8 +168,8 @@ def turnarounds(match: PathMatch) -> tuple[Turnaround, ...]:
     out = []
     for k in found.tolist():
         node = nodes[k]
-        first, second = _hallway_ends(hmap, node)
-        xy = hmap.xy_m[node]
+        first, second = hallway_ends(hmap, node)
+        xy = match.path.vertices_xy_m[kept[k]]  # as placed (excursion_path may refine it)
         out.append(
             Turnaround(
                 float(match.path.vertices_t[kept[k]]),  # vertices: the intersections
@@ -219,7 +220,7 @@ def _reversals(nodes: Sequence[int], jumps: Collection[int] = ()) -> list[bool]:
     return [False, *inner, False] if len(nodes) > 1 else [False]
 
 
-def _hallway_ends(hmap: HallwayMap, node: int) -> tuple[int, int]:
+def hallway_ends(hmap: HallwayMap, node: int) -> tuple[int, int]:
     """The intersections at the ends of the hallway turnaround point ``node`` lies on.
 
     The first is the one reached through the piece that ends at ``node`` (with
@@ -251,7 +252,7 @@ def _far_end(hmap: HallwayMap, node: int, other: int) -> int:
 
     ``other`` is one of ``node``'s two neighbours, on the same hallway.
     """
-    first, second = _hallway_ends(hmap, node)
+    first, second = hallway_ends(hmap, node)
     d_other = np.hypot(*(hmap.xy_m[other] - hmap.xy_m[first]))
     d_node = np.hypot(*(hmap.xy_m[node] - hmap.xy_m[first]))
     return first if d_other > d_node else second

@@ -252,11 +252,14 @@ def path_geojson(match: PathMatch) -> dict[str, Any]:
 def _excursions(match: PathMatch) -> list[dict[str, Any]]:
     """A LineString per excursion off the map: where it left, then its samples' positions."""
     ids, path, out = match.hmap.ids, match.path, []
+    vertex = 0  # the path's vertex each piece starts at (see SnappedPath)
     for s in match.result.segments:
+        start, vertex = vertex, vertex + len(s.nodes) - 1
         if not s.off_map:
             continue
         i, j = s.segment.i_start, s.segment.i_end
-        xy = np.vstack([s.start_xy_m, np.column_stack([path.x[i:j], path.y[i:j]])])
+        left = path.vertices_xy_m[start]  # where it left, as placed
+        xy = np.vstack([left, np.column_stack([path.x[i:j], path.y[i:j]])])
         props = {"kind": "excursion", **_excursion_dict(ids, s)}
         geometry = {"type": "LineString", "coordinates": xy.round(4).tolist()}
         out.append({"type": "Feature", "properties": props, "geometry": geometry})
