@@ -483,3 +483,18 @@ def _to_segment(p: Any, a: Any, b: Any) -> Any:
     d = b - a
     t = np.clip(((p - a) @ d) / (d @ d), 0.0, 1.0)
     return np.hypot(*(p - (a + t[:, None] * d)).T)
+
+
+def test_an_excursion_back_where_it_left_lands_at_its_last_sample() -> None:
+    """The landing vertex's time is the excursion's last sample, where it is placed."""
+    run, x, y = snap_rooms(*HALL_40M, [(0.0, 10.3), (Q, 3.0), (-Q, 0.2), (-Q, 3.0), (-Q, 6.0)])
+    k = [s.off_map for s in run.result.segments].index(True)
+    excursion = run.result.segments[k]
+    assert excursion.nodes[0] == excursion.nodes[-1]  # no length on the map
+    vt = run.path.vertices_t
+    assert np.all(np.diff(vt) >= 0)
+    landing = sum(len(s.nodes) - 1 for s in run.result.segments[: k + 1])
+    assert vt[landing] == run.path.t[excursion.segment.i_end - 1]
+    i = excursion.segment.i_end - 1
+    assert run.path.vertices_xy_m[landing] == pytest.approx((run.path.x[i], run.path.y[i]))
+    assert np.hypot(run.path.x - x, run.path.y - y).max() < 1e-6

@@ -98,6 +98,8 @@ def place_excursions(hmap: HallwayMap, odometry: Odometry, result: SnapResult) -
         )
     reached = np.searchsorted(np.maximum.accumulate(arc), v_arc - 1e-9, side="left")
     vt = odometry.t[np.minimum(reached, arc.size - 1)]
+    back = np.flatnonzero(track.off & (np.diff(seg_vertex) > 0))  # excursions that land
+    vt[seg_vertex[back + 1]] = odometry.t[track.hi[back] - 1]  # at their last sample
     xy = np.column_stack([vx, vy])
     return SnappedPath(odometry.t, px, py, wrap_angle(heading), xy, vt, off)
 
