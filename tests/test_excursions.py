@@ -20,6 +20,7 @@ from hallsnap import (
     snap,
     snap_odometry,
     start_at_node,
+    start_at_pose,
     walk_odometry,
 )
 from hallsnap.calibrate import estimate_systematic
@@ -498,3 +499,21 @@ def test_an_excursion_back_where_it_left_lands_at_its_last_sample() -> None:
     i = excursion.segment.i_end - 1
     assert run.path.vertices_xy_m[landing] == pytest.approx((run.path.x[i], run.path.y[i]))
     assert np.hypot(run.path.x - x, run.path.y - y).max() < 1e-6
+
+
+def test_a_start_between_points_is_placed_where_it_is() -> None:
+    """A start pose 3.3 m along: the search starts from the point at 3 m, the path at 3.3.
+
+    Each point stays within half a spacing of the search's: here the landing would need
+    0.8 m (the start's 0.3 and the room's 0.5), so the path is up to 0.3 m off after it.
+    """
+    hmap = HallwayMap.from_records(*HALL_40M)
+    odo = legs_odometry(*ROOMS["between points"])
+    run = snap_odometry(
+        hmap, odo, start_at_pose(hmap, 3.3, 0.0, 0.0), excursions=True, open_end=True
+    )
+    x, y, _ = odo.dead_reckon(3.3, 0.0, 0.0)
+    assert (run.path.x[0], run.path.y[0]) == pytest.approx((3.3, 0.0))
+    first = run.result.segments[0].segment.i_end
+    assert np.hypot(run.path.x - x, run.path.y - y)[:first].max() < 1e-6
+    assert np.hypot(run.path.x - x, run.path.y - y).max() <= 0.3 + 1e-6

@@ -286,7 +286,8 @@ class _Lattice:
             pieces = self._trace(rows, n_seg, code)
             stop = score - float(rows.cost[-1, code])  # ending at a turnaround point
             pieces[-1] = dataclasses.replace(pieces[-1], cost=pieces[-1].cost + stop)
-        begin = Start(origin, start.heading_rad, self.hmap.xy_m[origin])
+        where = self.hmap.xy_m[origin] if start.first_hop is None else start.xy_m  # the pose
+        begin = Start(origin, start.heading_rad, where)
         return SnapResult(
             "global",
             "excursions",
