@@ -87,26 +87,11 @@ class SnapProblem:
         Where segments start with a weak turn it may join them to the one before
         (:mod:`~hallsnap.search.joins`): the result's segments are then fewer.
         """
+        args = (self.hmap, self.moves, self.segments, _or_anywhere(starts), self.metric)
         if has_weak_cuts(self.segments):
-            path, _, k, spans = optimum_with_joins(
-                self.hmap,
-                self.moves,
-                self.segments,
-                _or_anywhere(starts),
-                self.metric,
-                open_end=self.open_end,
-                space=self.space,
-            )
+            path, _, k, spans = optimum_with_joins(*args, open_end=self.open_end, space=self.space)
             return self.result(starts, path, 0.0, k, merge(self.segments, spans))
-        path, _, k = viterbi(
-            self.hmap,
-            self.moves,
-            self.segments,
-            _or_anywhere(starts),
-            self.metric,
-            open_end=self.open_end,
-            space=self.space,
-        )
+        path, _, k = viterbi(*args, open_end=self.open_end, space=self.space)
         return self.result(starts, path, 0.0, k)
 
     def result(
