@@ -517,3 +517,42 @@ def test_a_start_between_points_is_placed_where_it_is() -> None:
     first = run.result.segments[0].segment.i_end
     assert np.hypot(run.path.x - x, run.path.y - y)[:first].max() < 1e-6
     assert np.hypot(run.path.x - x, run.path.y - y).max() <= 0.3 + 1e-6
+
+
+@pytest.mark.parametrize("name", sorted(ROOMS))
+def test_the_geojson_line_keeps_where_excursions_leave_and_land(name: str) -> None:
+    """Every sample on the map lies on the path's LineString, near where it is at its time.
+
+    (Near: between vertices a reader interpolates in time, and the device's speed varies.)
+    """
+    run, x, y = snap_rooms(*HALL_40M, ROOMS[name])
+    line = next(f for f in path_geojson(run)["features"] if f["properties"]["kind"] == "path")
+    xy = np.asarray(line["geometry"]["coordinates"])
+    vt = np.asarray(line["properties"]["times"])
+    assert np.all(np.diff(vt) >= 0)
+    on = ~run.path.off_map
+    t = run.path.t[on]
+    # where the line says the device was at each sample's time
+    inside = (t >= vt[0]) & (t <= vt[-1])
+    at = np.column_stack([np.interp(t, vt, xy[:, 0]), np.interp(t, vt, xy[:, 1])])[inside]
+    placed = np.column_stack([run.path.x, run.path.y])[on][inside]
+    assert np.hypot(*(at - placed).T).max() < 0.2
+    for k in np.flatnonzero(np.diff(vt) > 0):  # each piece of the line is straight ...
+        seen = (t >= vt[k]) & (t <= vt[k + 1])
+        if seen.any():  # ... and on it, the samples of its time
+            gap = _to_segment(np.column_stack([x, y])[on][seen], xy[k], xy[k + 1])
+            assert gap.max() < 1e-3
+
+
+def test_geojson_turnaround_points_are_where_the_path_turned() -> None:
+    """As placed: the run after the room turns back 15.7 m along, between the points."""
+    legs = [(0.0, 10.0), (Q, 3.0), (-Q, 2.4), (-Q, 3.0), (Q, 3.3), (2 * Q, 8.0)]
+    run, _, _ = snap_rooms(*HALL_40M, legs)
+    backs = turnarounds(run)
+    assert backs
+    features = path_geojson(run)["features"]
+    points = [f for f in features if f["properties"]["kind"] == "turnaround"]
+    assert [f["properties"]["id"] for f in points] == [run.hmap.ids[u.node] for u in backs]
+    for f, u in zip(points, backs, strict=True):
+        assert f["geometry"]["coordinates"] == pytest.approx(list(u.xy_m), abs=1e-6)
+    assert backs[0].xy_m != tuple(run.hmap.xy_m[backs[0].node])

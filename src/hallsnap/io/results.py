@@ -29,7 +29,7 @@ from hallsnap.map import HallwayMap
 from hallsnap.noise import noise_of
 from hallsnap.path import SnappedPath
 from hallsnap.pipeline import PathMatch
-from hallsnap.search import SnappedSegment
+from hallsnap.search import SnappedSegment, SnapResult
 from hallsnap.turnarounds import route_of, turnarounds
 
 __all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_path_csv"]
@@ -211,12 +211,13 @@ def path_geojson(match: PathMatch) -> dict[str, Any]:
     excursion off the map; each excursion is a LineString of its own (``kind``
     ``"excursion"``, with the ``t_start``, ``t_end``, ``from``, ``to`` and ``travel_m`` of
     ``summary.json``'s ``excursions``), through its samples.  Its Points are the path's
-    :func:`~hallsnap.turnarounds.waypoints` (``kind``
-    ``"intersection"``, or ``"turnaround"`` where it turned back between intersections),
-    each once, in the order first reached, with its places in the order (``order``).
+    :func:`~hallsnap.turnarounds.waypoints`, in the order first reached, with their
+    places in the order (``order``): each intersection once (``kind`` ``"intersection"``,
+    where the map has it), and each turn back between intersections (``"turnaround"``,
+    where the path turned, as :func:`~hallsnap.turnarounds.turnarounds` has it).
     """
     hmap, result, poses = match.hmap, match.result, match.path
-    keep = _corners(hmap, result.intersections)  # a vertex per intersection reached
+    keep = _corners(hmap, result)  # a vertex per intersection reached
     line = {
         "type": "Feature",
         "properties": {
@@ -232,21 +233,32 @@ def path_geojson(match: PathMatch) -> dict[str, Any]:
         },
     }
     passed = np.asarray(route_of(hmap, result), dtype=np.int64)
+    return {
+        "type": "FeatureCollection",
+        "features": [line, *_waypoints(match, passed), *_excursions(match)],
+    }
+
+
+def _waypoints(match: PathMatch, passed: NDArray[np.int64]) -> list[dict[str, Any]]:
+    """A Point per intersection, in the order first reached, and per turn back, as placed."""
+    hmap = match.hmap
     first = np.unique(passed, return_index=True)[1]
     seen = passed[np.sort(first)].tolist()  # in the order first reached
     points = [
-        {
-            "type": "Feature",
-            "properties": {
-                "kind": "turnaround" if hmap.turnaround[i] else "intersection",
-                "id": hmap.ids[i],
-                "order": np.flatnonzero(passed == i).tolist(),
-            },
-            "geometry": {"type": "Point", "coordinates": hmap.xy_m[i].tolist()},
-        }
+        _point("intersection", hmap.ids[i], np.flatnonzero(passed == i).tolist(), hmap.xy_m[i])
         for i in seen
+        if not hmap.turnaround[i]
     ]
-    return {"type": "FeatureCollection", "features": [line, *points, *_excursions(match)]}
+    backs = np.flatnonzero(hmap.turnaround[passed]).tolist()
+    for k, u in zip(backs, turnarounds(match), strict=True):
+        points.append(_point("turnaround", hmap.ids[u.node], [k], u.xy_m))
+    return sorted(points, key=lambda f: f["properties"]["order"][0])
+
+
+def _point(kind: str, name: str, order: list[int], xy_m: Any) -> dict[str, Any]:
+    props = {"kind": kind, "id": name, "order": order}
+    geometry = {"type": "Point", "coordinates": [float(v) for v in xy_m]}
+    return {"type": "Feature", "properties": props, "geometry": geometry}
 
 
 def _excursions(match: PathMatch) -> list[dict[str, Any]]:
@@ -266,13 +278,20 @@ def _excursions(match: PathMatch) -> list[dict[str, Any]]:
     return out
 
 
-def _corners(hmap: HallwayMap, nodes: tuple[int, ...]) -> NDArray[np.bool_]:
+def _corners(hmap: HallwayMap, result: SnapResult) -> NDArray[np.bool_]:
     """Which vertices of a path to keep: not the turnaround points it went straight through.
 
-    The path's vertices are its start and ``nodes[1:]`` (see :class:`SnappedPath`).
+    The path's vertices are its start and every segment's ``nodes[1:]`` (see
+    :class:`SnappedPath`).  Where an excursion leaves and lands stay, since the line
+    jumps between them.
     """
-    at = np.asarray(nodes, dtype=np.int64)
+    at = np.asarray(result.intersections, dtype=np.int64)
     keep: NDArray[np.bool_] = ~hmap.turnaround[at]
     keep[1:-1] |= at[:-2] == at[2:]  # turned back there
+    vertex = 0
+    for s in result.segments:
+        if s.off_map:
+            keep[vertex : vertex + len(s.nodes)] = True
+        vertex += len(s.nodes) - 1
     keep[[0, -1]] = True
     return keep
