@@ -21,8 +21,10 @@ pose:
   the time is that call's, the median of ``--repeat`` calls (default 3) after one untimed
   warm-up call (the first call in a process also loads numba's cached search loops when
   numba is installed; its time is printed under the table).  Three rows: the defaults;
-  with turnaround points every ``TURNAROUND_SPACING_M``; and with ``excursions=True``
-  (chord segments, excursions off the map into rooms, turnaround points every metre).
+  with turnaround points every ``TURNAROUND_SPACING_M``; with ``excursions=True``
+  (chord segments, excursions off the map into rooms, turnaround points every metre); and
+  with ``excursions="auto"`` (both, the one with excursions kept if it leaves the map for
+  2 % of its travel or more: what ``hallsnap snap`` does by default).
 - **particle filter**: :mod:`peers.particle_filter` with its default configuration and
   ``--particles``; run once per seed in ``--seeds`` (default 0, 1, 2), the row is the mean
   over seeds of every statistic and of the run time (the range of "within 2 m" over the
@@ -42,6 +44,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -74,7 +77,10 @@ def score(log: Log, t: FloatArray, x: FloatArray, y: FloatArray, time_s: float) 
 
 
 def run_hallsnap(
-    log: Log, repeat: int, turnaround_spacing_m: float | None = None, excursions: bool = False
+    log: Log,
+    repeat: int,
+    turnaround_spacing_m: float | None = None,
+    excursions: bool | Literal["auto"] = False,
 ) -> tuple[Score, float]:
     """Score of the snapped path; time: median of ``repeat`` calls after a warm-up call.
 
@@ -166,12 +172,14 @@ def main(argv: list[str] | None = None) -> int:
         snap, first_s = run_hallsnap(log, args.repeat)
         turning, _ = run_hallsnap(log, args.repeat, TURNAROUND_SPACING_M)
         rooms, _ = run_hallsnap(log, args.repeat, excursions=True)
+        auto, _ = run_hallsnap(log, args.repeat, excursions="auto")
         pf_runs = [run_filter(log, config, seed) for seed in args.seeds]
         pf = mean_score(pf_runs)
         rows = [
             ("hallsnap (defaults, open_end)", snap),
             (f"hallsnap, turnaround points every {TURNAROUND_SPACING_M:g} m", turning),
             ("hallsnap, excursions (`--excursions`)", rooms),
+            ('hallsnap, excursions="auto" (the CLI\'s default)', auto),
             (f"particle filter ({args.particles} particles, {seeds_label})", pf),
             ("dead reckoning", run_dead_reckoning(log)),
         ]

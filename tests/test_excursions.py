@@ -556,3 +556,123 @@ def test_geojson_turnaround_points_are_where_the_path_turned() -> None:
     for f, u in zip(points, backs, strict=True):
         assert f["geometry"]["coordinates"] == pytest.approx(list(u.xy_m), abs=1e-6)
     assert backs[0].xy_m != tuple(run.hmap.xy_m[backs[0].node])
+
+
+# excursions="auto": the snap with excursions where the log leaves the map
+
+
+def test_auto_takes_excursions_for_a_room_visit() -> None:
+    starts = start_at_node(CORRIDOR, "A", 0.0)
+    run = snap_odometry(CORRIDOR, _room_visit(), starts, excursions="auto")
+    away = snap_odometry(CORRIDOR, _room_visit(), starts, excursions=True)
+    check = run.excursion_check
+    assert check is not None
+    assert (check.tried, check.taken, check.excursions) == (True, True, 1)
+    assert check.off_map_fraction == pytest.approx(16.0 / 48.0, abs=0.02)
+    assert check.reason == "1 excursion off the map, 33.3 % of the travel: taken"
+    assert run.result.metric == "excursions"
+    assert np.array_equal(run.path.x, away.path.x)
+    assert np.array_equal(run.path.y, away.path.y)
+
+
+def test_auto_keeps_the_plain_snap_where_the_log_stays_on_the_map() -> None:
+    hmap = toy_map("grid")
+    walk = ["00", "01", "11", "10", "20", "21", "22", "12"]
+    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(2))
+    a, b = hmap.xy_m[hmap.index_of("00")], hmap.xy_m[hmap.index_of("01")]
+    starts = start_at_node(hmap, "00", float(np.arctan2(*(b - a)[::-1])))
+    run = snap_odometry(hmap, odo, starts, excursions="auto")
+    plain = snap_odometry(hmap, odo, starts)
+    assert run.excursion_check is not None
+    assert run.excursion_check.tried
+    assert not run.excursion_check.taken
+    assert run.excursion_check.reason == "no excursion off the map: not needed"
+    assert route_ids(run) == route_ids(plain) == walk
+    assert run.result.score == plain.result.score
+    assert np.array_equal(run.path.x, plain.path.x)
+    assert plain.excursion_check is None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "reason"),
+    [
+        ({"starts": None}, "not tried: the start is not known"),
+        ({"method": "greedy"}, "not tried: method 'greedy' (excursions need global search)"),
+        ({"metric": "gaussian"}, "not tried: a metric was chosen"),
+    ],
+)
+def test_auto_does_not_try_what_excursions_cannot_do(kwargs: Any, reason: str) -> None:
+    options = {"starts": start_at_node(CORRIDOR, "A", 0.0), **kwargs}
+    run = snap_odometry(CORRIDOR, _room_visit(), excursions="auto", **options)
+    plain = snap_odometry(CORRIDOR, _room_visit(), **options)
+    check = run.excursion_check
+    assert check is not None
+    assert (check.tried, check.taken, check.excursions) == (False, False, 0)
+    assert np.isnan(check.off_map_fraction)
+    assert check.reason.startswith(reason)
+    assert route_ids(run) == route_ids(plain)
+    assert run.result.score == plain.result.score
+    assert check.as_dict()["off_map_fraction"] is None
+
+
+def test_auto_does_not_try_a_log_too_long(monkeypatch: pytest.MonkeyPatch) -> None:
+    import hallsnap.pipeline as pipeline
+
+    monkeypatch.setattr(pipeline, "AUTO_MAX_SAMPLES", 100)
+    starts = start_at_node(CORRIDOR, "A", 0.0)
+    run = snap_odometry(CORRIDOR, _room_visit(), starts, excursions="auto")
+    assert run.excursion_check is not None
+    assert not run.excursion_check.tried
+    assert run.excursion_check.reason == (
+        f"not tried: {len(_room_visit()):,} samples, more than 100"
+    )
+    assert run.result.metric != "excursions"
+
+
+def test_auto_keeps_the_plain_snap_if_excursions_fail(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(excursions, "MAX_CELLS", 10)
+    starts = start_at_node(CORRIDOR, "A", 0.0)
+    run = snap_odometry(CORRIDOR, _room_visit(), starts, excursions="auto")
+    check = run.excursion_check
+    assert check is not None
+    assert (check.tried, check.taken) == (True, False)
+    assert check.reason.startswith("tried, and failed: excursions: ")
+    assert "split the log" in check.reason
+    assert run.result.metric != "excursions"
+
+
+def test_excursions_must_be_a_known_mode() -> None:
+    with pytest.raises(SnapError, match="excursions: expected True, False or 'auto', got 'yes'"):
+        snap_odometry(CORRIDOR, _room_visit(), start_at_node(CORRIDOR, "A", 0.0), excursions="yes")  # type: ignore[arg-type]
+
+
+def test_the_cli_tries_excursions_by_default(
+    room_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["snap", *map(str, room_files), "--start", "A", "--heading", "0", "--no-plot"]
+    assert main([*argv, "--out", str(tmp_path / "auto")]) == 0
+    text = capsys.readouterr().out
+    assert "excursions (auto): 1 excursion off the map, 33.3 % of the travel: taken" in text
+    summary = _strict_json((tmp_path / "auto" / "summary.json").read_text())
+    assert summary["metric"] == "excursions"
+    assert summary["excursions_auto"]["taken"] is True
+    assert len(summary["excursions"]) == 1
+    # --no-excursions: the plain snap, as before
+    assert main([*argv, "--no-excursions", "--out", str(tmp_path / "off")]) == 0
+    assert "excursions (auto)" not in capsys.readouterr().out
+    plain = _strict_json((tmp_path / "off" / "summary.json").read_text())
+    assert plain["metric"] == "gaussian"
+    assert plain["excursions_auto"] is None
+    assert plain["excursions"] == []
+
+
+def test_the_cli_does_not_try_excursions_with_plain_options(
+    room_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Options only the plain snap has rule 'auto' out, without an error."""
+    argv = ["snap", *map(str, room_files), "--start", "A", "--heading", "0", "--no-plot"]
+    assert main([*argv, "--alternatives", "2", "--out", str(tmp_path / "out")]) == 0
+    assert "excursions (auto)" not in capsys.readouterr().out
+    summary = _strict_json((tmp_path / "out" / "summary.json").read_text())
+    assert summary["metric"] == "gaussian"
+    assert summary["alternatives"]

@@ -24,8 +24,11 @@ True
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import dataclasses
+import functools
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 
@@ -45,9 +48,12 @@ from hallsnap.segment import Segment, segment_turns
 from hallsnap.turnarounds import anchor_starts, route_of, waypoints
 
 __all__ = [
+    "AUTO_MAX_SAMPLES",
+    "AUTO_OFF_MAP_FRACTION",
     "EXCURSION_SPACING_M",
     "TURNAROUND_SPACING_M",
     "WEAK_TURN_FRACTION",
+    "ExcursionCheck",
     "PathMatch",
     "merge_length_m",
     "route_alternatives",
@@ -58,6 +64,45 @@ __all__ = [
 
 TURNAROUND_SPACING_M = 2.0  # the spacing suggested for turnaround points (off by default)
 EXCURSION_SPACING_M = 1.0  # turnaround points when snapping with excursions
+AUTO_OFF_MAP_FRACTION = 0.02  # excursions="auto" takes excursions off the map for this much
+AUTO_MAX_SAMPLES = 500_000  # ... and tries them on logs of up to this many samples
+
+
+@dataclass(frozen=True, slots=True)
+class ExcursionCheck:
+    """What ``excursions="auto"`` found: whether it tried excursions, and took them.
+
+    Attributes
+    ----------
+    tried : bool
+        Whether the log was snapped with excursions too.
+    taken : bool
+        Whether that snap is the one kept: it left the map for at least
+        ``AUTO_OFF_MAP_FRACTION`` of its travel.
+    off_map_fraction : float
+        The share of its travel that snap spent off the map (NaN if not tried).
+    excursions : int
+        How many excursions it took (0 if not tried).
+    reason : str
+        Why, in words.
+    """
+
+    tried: bool
+    taken: bool
+    off_map_fraction: float
+    excursions: int
+    reason: str
+
+    def as_dict(self) -> dict[str, Any]:
+        """The ``"excursions_auto"`` section of ``summary.json``."""
+        share = self.off_map_fraction
+        return {
+            "tried": self.tried,
+            "taken": self.taken,
+            "off_map_fraction": None if not np.isfinite(share) else share,
+            "excursions": self.excursions,
+            "reason": self.reason,
+        }
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -81,6 +126,8 @@ class PathMatch:
     curvature_bias_rad_per_m : float
         With ``excursions``: the heading drift per metre driven found in the log and taken
         out before snapping (:func:`hallsnap.curvature.curvature_bias`); else 0.
+    excursion_check : ExcursionCheck or None
+        With ``excursions="auto"``: whether excursions were tried and taken.
     """
 
     odometry: Odometry
@@ -89,6 +136,7 @@ class PathMatch:
     path: SnappedPath
     hmap: HallwayMap
     curvature_bias_rad_per_m: float = 0.0
+    excursion_check: ExcursionCheck | None = None
 
 
 def snap_odometry(
@@ -106,7 +154,7 @@ def snap_odometry(
     open_end: bool = False,
     beam_width: int = 5,
     turnaround_spacing_m: float | None = None,
-    excursions: bool = False,
+    excursions: bool | Literal["auto"] = False,
 ) -> PathMatch:
     """Segment ``odometry`` at its turns, snap the segments, and place every sample.
 
@@ -157,10 +205,19 @@ def snap_odometry(
     corrections, are those of the log so straightened.  Its samples are placed by
     :func:`hallsnap.place_excursions`.  It is what real robot logs need
     (``benchmarks/README.md``: on the intel and fr079 logs, within 2 m 32 -> 99 % and
-    13 -> 45 %), and it is off by default because it needs a known start, has only
+    13 -> 48 %), and it is off by default because it needs a known start, has only
     global search, keeps a table of segments times states
     (:data:`hallsnap.search.excursions.MAX_CELLS`), and does worse on simulated walks,
     which have no rooms (a turnaround point every metre lets a segment stop anywhere).
+
+    With ``excursions="auto"`` (what ``hallsnap snap`` does by default), the log is
+    snapped without excursions, and with them too unless ``starts`` is ``None``,
+    ``method`` is not global, ``metric`` is given or the log has more than
+    ``AUTO_MAX_SAMPLES`` (500,000) samples; the snap with excursions is kept if it leaves
+    the map for at least ``AUTO_OFF_MAP_FRACTION`` (2 %) of its travel (the real logs:
+    aces 4.6 %, intel 34 %, fr079 69 %; 180 simulated walks without rooms: at most
+    0.7 %), and the plain one if not, or if the search with excursions fails.
+    :attr:`PathMatch.excursion_check` says which, and why.
     ``window_s``, ``min_turn_rad``, ``min_length_m``, ``settle_m`` and ``metric`` do not
     apply; ``open_end`` lifts the prior against ending at a turnaround point.
 
@@ -172,8 +229,9 @@ def snap_odometry(
     Raises
     ------
     SnapError
-        If ``turnaround_spacing_m`` is neither ``None`` nor a positive finite number; with
-        ``excursions``, if ``starts`` is ``None`` or ``method`` is not global (and as
+        If ``turnaround_spacing_m`` is neither ``None`` nor a positive finite number, or
+        ``excursions`` not ``True``, ``False`` or ``"auto"``; with ``excursions=True``,
+        if ``starts`` is ``None`` or ``method`` is not global (and as
         :func:`hallsnap.snap` and :func:`~hallsnap.search.excursions.snap_excursions` do).
 
     Examples
@@ -200,16 +258,19 @@ def snap_odometry(
             "turnaround_spacing_m: expected a positive finite distance or None, "
             f"got {turnaround_spacing_m}"
         )
-    if excursions:
-        return _snap_with_excursions(
-            hmap,
-            odometry,
-            starts,
-            method=method,
-            spacing_m=turnaround_spacing_m or EXCURSION_SPACING_M,
-            straight_tolerance_deg=straight_tolerance_deg,
-            open_end=open_end,
-        )
+    mode = _excursion_mode(excursions)
+    away = functools.partial(
+        _snap_with_excursions,
+        hmap,
+        odometry,
+        starts,
+        method=method,
+        spacing_m=turnaround_spacing_m or EXCURSION_SPACING_M,
+        straight_tolerance_deg=straight_tolerance_deg,
+        open_end=open_end,
+    )
+    if mode is True:
+        return away()
     threshold = turn_threshold_rad(hmap) if min_turn_rad is None else min_turn_rad
     segments = segment_turns(
         odometry,
@@ -235,7 +296,58 @@ def snap_odometry(
         beam_width=beam_width,
     )
     path = place_samples(_with_whole_hallways(on, hmap), odometry, result, open_end=open_end)
-    return PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
+    plain = PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
+    if mode is False:
+        return plain
+    return _auto(plain, away, _why_not_away(starts, method, metric, len(odometry)))
+
+
+def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
+    if excursions is True or excursions is False or excursions == "auto":
+        return excursions
+    raise SnapError(f"excursions: expected True, False or 'auto', got {excursions!r}")
+
+
+def _why_not_away(
+    starts: Sequence[Start] | None, method: str | Method, metric: object, n_samples: int
+) -> str:
+    """Why ``excursions="auto"`` does not try excursions ('' if it does)."""
+    if starts is None:
+        return "not tried: the start is not known"
+    if _method_value(method) != Method.GLOBAL.value:
+        return f"not tried: method {_method_value(method)!r} (excursions need global search)"
+    if metric is not None:
+        return "not tried: a metric was chosen (excursions have their own cost)"
+    if n_samples > AUTO_MAX_SAMPLES:
+        return f"not tried: {n_samples:,} samples, more than {AUTO_MAX_SAMPLES:,}"
+    return ""
+
+
+def _auto(plain: PathMatch, away: Callable[[], PathMatch], why_not: str) -> PathMatch:
+    """``excursions="auto"``: the snap with excursions if it leaves the map enough."""
+    if why_not:
+        check = ExcursionCheck(False, False, float("nan"), 0, why_not)
+        return dataclasses.replace(plain, excursion_check=check)
+    try:
+        found = away()
+    except SnapError as err:
+        check = ExcursionCheck(True, False, float("nan"), 0, f"tried, and failed: {err}")
+        return dataclasses.replace(plain, excursion_check=check)
+    pieces = found.result.segments
+    travel = sum(abs(s.segment.length_m) for s in pieces)
+    off = sum(abs(s.segment.length_m) for s in pieces if s.off_map)
+    share = off / travel if travel > 0 else 0.0
+    taken = share >= AUTO_OFF_MAP_FRACTION
+    n = sum(s.off_map for s in pieces)
+    reason = (
+        "no excursion off the map: not needed"
+        if n == 0
+        else f"{n} excursion{'s' * (n != 1)} off the map, {100 * share:.1f} % of the travel"
+        + ("" if taken else f" (under {100 * AUTO_OFF_MAP_FRACTION:g} %): not taken")
+        + (": taken" if taken else "")
+    )
+    check = ExcursionCheck(True, taken, share, n, reason)
+    return dataclasses.replace(found if taken else plain, excursion_check=check)
 
 
 def _snap_with_excursions(

@@ -327,11 +327,24 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--excursions",
-        action="store_true",
+        action="store_const",
+        const="on",
+        default="auto",
         help="the device may leave the map (into rooms) and come back: cut the log into "
         "chords of its track and snap them by global search with excursions, landing "
         "anywhere on the hallways (turnaround points every --turnarounds M, default 1); "
-        "needs a known start; not with --alternatives or --calibrate",
+        "needs a known start; not with --alternatives or --calibrate. Without it (or "
+        "--no-excursions), that snap is tried beside the plain one and kept if it leaves "
+        "the map for 2 %% of the travel or more; not tried with an unknown start, "
+        "--method greedy or beam, --alternatives, --calibrate, --metric, --min-turn, "
+        "--min-length, --window or --beam-width, or on logs of over 500,000 samples",
+    )
+    p.add_argument(
+        "--no-excursions",
+        dest="excursions",
+        action="store_const",
+        const="off",
+        help="snap onto the map only (do not try excursions)",
     )
     p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"

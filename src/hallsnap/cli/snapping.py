@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -95,7 +96,7 @@ def _run(
         open_end=args.open_end,
         beam_width=max(1, args.beam_width),
         turnaround_spacing_m=args.turnarounds or None,
-        excursions=args.excursions,
+        excursions=_excursions(args),
     )
     if not getattr(args, "calibrate", False):
         return snapper(odometry), None
@@ -124,7 +125,7 @@ class _SnapRun:
 
 def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
-    if args.excursions:
+    if args.excursions == "on":
         _check_excursion_options(args)
     hmap = _load_map(args.map)
     starts = _starts(hmap, args)
@@ -166,6 +167,12 @@ def _check_excursion_options(args: argparse.Namespace) -> None:
     It cuts the log into chords (no turn window or thresholds) and snaps them by its own
     global search and cost, to one path.
     """
+    for option in _plain_options(args):
+        raise HallsnapError(f"{option}: not with --excursions (one path, from chords)")
+
+
+def _plain_options(args: argparse.Namespace) -> list[str]:
+    """The options given that only the plain snap (without excursions) has a use for."""
     given = {
         "--alternatives": bool(args.alternatives),
         "--calibrate": bool(getattr(args, "calibrate", False)),
@@ -175,9 +182,14 @@ def _check_excursion_options(args: argparse.Namespace) -> None:
         "--window": args.window != WINDOW_S,
         "--beam-width": args.beam_width != BEAM_WIDTH,
     }
-    for option, used in given.items():
-        if used:
-            raise HallsnapError(f"{option}: not with --excursions (one path, from chords)")
+    return [option for option, used in given.items() if used]
+
+
+def _excursions(args: argparse.Namespace) -> bool | Literal["auto"]:
+    """``--excursions`` for :func:`snap_odometry`: 'auto' only where nothing rules it out."""
+    if args.excursions == "auto":
+        return False if _plain_options(args) else "auto"
+    return bool(args.excursions == "on")
 
 
 def _print_snap(done: _SnapRun, units: str | None) -> None:
@@ -351,6 +363,8 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     ]
     if notes:
         route += f" ({', '.join(notes)})"
+    check = match.excursion_check
+    auto = [] if check is None else [f"excursions (auto): {check.reason}"]
     on_map = [s for s in r.segments if not s.off_map] or list(r.segments)
     motion = np.median([abs(s.motion_error) for s in on_map]) * 100
     rotation = np.degrees(np.median([abs(s.rotation_error_rad) for s in on_map]))
@@ -362,6 +376,7 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
             f"path: {route}",
             f"score {r.score:.3f}; median correction: motion {motion:.1f} %, "
             f"rotation {rotation:.1f} deg" + _drift_note(match.curvature_bias_rad_per_m),
+            *auto,
         ]
     )
 

@@ -3,9 +3,12 @@
 - ``summary.json``: the method, the metric, the intersections in order (the start first,
   those passed straight through included), where the path turned back between
   intersections, the excursions off the map (with ``excursions``, and the heading drift
-  per metre taken out of the log before, ``curvature_bias_deg_per_m``), the score, and one
-  record per segment with its times, the run it was snapped to and the corrections the
-  snap needed (``null`` for an excursion, which was not matched to a hallway).
+  per metre taken out of the log before, ``curvature_bias_deg_per_m``), with
+  ``excursions="auto"`` whether excursions were tried and taken (``excursions_auto``:
+  ``tried``, ``taken``, ``off_map_fraction``, ``excursions``, ``reason``; else null), the
+  score, and one record per segment with its times, the run it was snapped to and the
+  corrections the snap needed (``null`` for an excursion, which was not matched to a
+  hallway).
 - ``path.csv``: ``t,x,y,theta``, one row per odometry sample (metres, radians).
 - ``path.geojson``: the path as a LineString (metres in the map frame, with the time of
   each vertex) and the intersections passed as Points.
@@ -49,6 +52,7 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
     doubts = {d.segment: d.reason for d in noise.doubtful}
     route = route_of(hmap, result)
     turn = hmap.turnaround.tolist()  # per point, as plain bools: quick to look up
+    check = match.excursion_check
     return {
         "method": result.method,
         "metric": result.metric,
@@ -71,6 +75,7 @@ def summary_dict(match: PathMatch) -> dict[str, Any]:
         ],
         "excursions": [_excursion_dict(ids, s) for s in result.segments if s.off_map],
         "curvature_bias_deg_per_m": round(float(np.degrees(match.curvature_bias_rad_per_m)), 4),
+        "excursions_auto": None if check is None else check.as_dict(),
         "score": result.score,
         "noise": noise.as_dict(),
         "segments": [
