@@ -6,7 +6,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from conftest import legs_odometry, toy_map
+from conftest import toy_map
 from hallsnap import (
     HallwayMap,
     Odometry,
@@ -15,16 +15,8 @@ from hallsnap import (
     start_at_node,
     walk_odometry,
 )
-from hallsnap.calibrate import (
-    Calibration,
-    Estimate,
-    _fit,
-    calibrate,
-    correct,
-    estimate_systematic,
-)
+from hallsnap.calibrate import Calibration, Estimate, calibrate, correct, estimate_systematic
 from hallsnap.io import read_map
-from hallsnap.noise import noise_of
 from hallsnap.pipeline import route_ids
 from hallsnap.simulate import random_walk, simulate_walk
 
@@ -116,12 +108,10 @@ def test_corrections_that_fit_worse_are_refused(rng: np.random.Generator) -> Non
 
 
 def test_a_swerve_joined_across_is_no_reason_to_correct() -> None:
-    """A swerve mid-hallway, joined across by the search, is doubtful and left out.
+    """A swerve mid-hallway, joined across by the search, biases the estimate; refused.
 
-    Its weak turns, taken for none, are rotation corrections far beyond the run's, so
-    the estimates come from the other segments: no correction (scales 1, no drift), and
-    the path stays as it was.  (Counted in, the swerve biased the estimates, and only the
-    fit without join costs refused the correction.)
+    A correction that reads the swerve as smaller lowers what joining across it costs,
+    not how well the path fits the map.
     """
     n = 5
     points = [(f"{r}_{c}", 10.0 * c, 10.0 * r) for r in range(n) for c in range(n)]
@@ -139,25 +129,7 @@ def test_a_swerve_joined_across_is_no_reason_to_correct() -> None:
     done = calibrate(
         Odometry(odo.t, odo.dm, dr), functools.partial(snap_odometry, hmap, starts=starts)
     )
-    (swerved,) = [k for k, s in enumerate(done.first.segments) if s.joined_turns_rad]
-    (doubt,) = noise_of(done.first.result).doubtful
-    assert doubt.segment == swerved
-    assert doubt.reason.startswith("weak turn +40.1 deg taken for none")
-    c = done.calibration
-    for e in (c.motion_scale, c.turn_scale_left, c.turn_scale_right):
-        assert e.value == pytest.approx(1.0, abs=1e-9)
-    assert c.drift_rad_s.value == pytest.approx(0.0, abs=1e-12)
+    assert any(s.joined_turns_rad for s in done.first.segments)
+    assert not done.accepted
+    assert done.match is done.first
     assert route_ids(done.match) == walk
-    assert route_ids(done.corrected) == route_ids(done.first)
-
-
-def test_the_fit_compared_leaves_out_what_joins_cost() -> None:
-    """A correction is judged by how the path fits the map, not by cheaper joins."""
-    hmap = HallwayMap.from_records(
-        [("A", 0, 0), ("B", 30, 0), ("C", 30, 20)], [("A", "B"), ("B", "C")]
-    )
-    odo = legs_odometry((0.0, 15.0), (np.radians(40), 15.0), (np.radians(50), 20.0))
-    run = snap_odometry(hmap, odo, start_at_node(hmap, "A", 0.0))
-    joins = sum(s.join_cost for s in run.result.segments)
-    assert joins > 1.0
-    assert _fit(run) == pytest.approx(run.result.score - joins)

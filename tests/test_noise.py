@@ -1,21 +1,10 @@
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from conftest import legs_odometry, toy_map
-from hallsnap import (
-    HallsnapError,
-    HallwayMap,
-    Odometry,
-    snap_odometry,
-    start_at_node,
-    walk_odometry,
-)
-from hallsnap.cli import main
-from hallsnap.io import write_map_json, write_odometry_csv
+from conftest import toy_map
+from hallsnap import Odometry, snap_odometry, start_at_node, walk_odometry
 from hallsnap.noise import estimate_noise, noise_of
 from hallsnap.pipeline import route_ids
 
@@ -75,57 +64,3 @@ def test_a_wrong_snap_forced_by_a_corrupted_segment_is_flagged(
         k for k, s in enumerate(run.segments) if s.i_start <= np.flatnonzero(on)[0] < s.i_end
     )
     assert corrupted in [d.segment for d in noise.doubtful]
-
-
-def test_joined_weak_turns_count_as_rotation_corrections() -> None:
-    quiet = np.full(8, 0.01)
-    est = estimate_noise(np.zeros(8), quiet, joined_turns_rad=[(), (0.6, 0.02), *[()] * 6])
-    assert est.rotation.max_abs == pytest.approx(0.6)
-    assert [d.segment for d in est.doubtful] == [1]
-    assert est.doubtful[0].reason.startswith("weak turn +34.4 deg taken for none")
-    assert estimate_noise(np.zeros(8), quiet).doubtful == ()
-
-
-def test_joined_turns_need_one_entry_per_segment() -> None:
-    with pytest.raises(HallsnapError, match=r"expected one entry per segment \(3\), got 2"):
-        estimate_noise(np.zeros(3), np.zeros(3), joined_turns_rad=[(), ()])
-
-
-def test_a_swerve_taken_for_none_is_doubtful() -> None:
-    """A 40 degree swerve in the first hallway of a loop: joined, and flagged as doubtful."""
-    hmap = HallwayMap.from_records(
-        [("A", 0, 0), ("B", 30, 0), ("C", 30, 20), ("D", 0, 20)],
-        [("A", "B"), ("B", "C"), ("C", "D"), ("D", "A")],
-    )
-    q = np.pi / 2
-    legs = [(0.0, 15.0), (np.radians(40), 15.0), (np.radians(50), 20.0)]
-    legs += [(q, 30.0), (q, 20.0), (q, 30.0), (q, 20.0), (q, 30.0), (q, 20.0)]
-    run = snap_odometry(hmap, legs_odometry(*legs), start_at_node(hmap, "A", 0.0))
-    assert run.result.segments[0].segment.joined_turns_rad
-    noise = noise_of(run.result)
-    assert noise.rotation.max_abs == pytest.approx(np.radians(40), abs=0.02)
-    reasons = {d.segment: d.reason for d in noise.doubtful}
-    assert reasons[0].startswith("weak turn +40.0 deg taken for none")
-    assert reasons[1].startswith("rotation error -40.0 deg")  # the turn after it reads 50
-
-
-def test_the_noise_command_counts_the_joined_turns_as_the_snap_did(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    hmap = HallwayMap.from_records(
-        [("A", 0, 0), ("B", 30, 0), ("C", 30, 20), ("D", 0, 20)],
-        [("A", "B"), ("B", "C"), ("C", "D"), ("D", "A")],
-    )
-    q = np.pi / 2
-    legs = [(0.0, 15.0), (np.radians(40), 15.0), (np.radians(50), 20.0)]
-    legs += [(q, 30.0), (q, 20.0), (q, 30.0), (q, 20.0)]
-    write_map_json(tmp_path / "map.json", hmap)
-    write_odometry_csv(tmp_path / "odo.csv", legs_odometry(*legs))
-    out = tmp_path / "out"
-    argv = ["snap", str(tmp_path / "map.json"), str(tmp_path / "odo.csv"), "--start", "A"]
-    assert main([*argv, "--heading", "0", "--no-plot", "--out", str(out)]) == 0
-    (snapped,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("noise:")]
-    assert "max 40.0 deg" in snapped
-    assert main(["noise", str(out)]) == 0
-    (read_back,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("noise:")]
-    assert read_back == snapped

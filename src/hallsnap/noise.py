@@ -23,13 +23,11 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hallsnap.errors import HallsnapError
 from hallsnap.search.result import SnapResult
 
 __all__ = ["Doubt", "NoiseEstimate", "Spread", "estimate_noise", "noise_of"]
@@ -124,7 +122,6 @@ def estimate_noise(
     motion_error: ArrayLike,
     rotation_error_rad: ArrayLike,
     *,
-    joined_turns_rad: Sequence[ArrayLike] = (),
     z_threshold: float = Z_THRESHOLD,
     motion_mad_floor: float = MOTION_MAD_FLOOR,
     rotation_mad_floor_rad: float = ROTATION_MAD_FLOOR_RAD,
@@ -135,72 +132,32 @@ def estimate_noise(
     ----------
     motion_error, rotation_error_rad : array_like, shape (k,)
         One per segment; NaN where a segment has none (it is then never flagged for it).
-    joined_turns_rad : sequence of array_like, keyword-only
-        Per segment (or none at all), the weak turns the snap took for no turn
-        (:attr:`hallsnap.Segment.joined_turns_rad`): each is a rotation correction of its
-        own, counted in the rotation spread, and one that is an outlier flags its segment.
     z_threshold : float, keyword-only
         Modified z-score above which a correction is an outlier.
     motion_mad_floor, rotation_mad_floor_rad : float, keyword-only
         Smallest MAD used for the z-scores.
-
-    Examples
-    --------
-    >>> joined = [(), (0.6,), (), (), (), ()]  # segment 1 went straight on across 34 deg
-    >>> est = estimate_noise(np.zeros(6), np.full(6, 0.01), joined_turns_rad=joined)
-    >>> [(d.segment, d.reason) for d in est.doubtful]
-    [(1, 'weak turn +34.4 deg taken for none (modified z-score 13.3; run median +0.6 deg)')]
     """
     motion = np.asarray(motion_error, dtype=np.float64)
     rotation = np.asarray(rotation_error_rad, dtype=np.float64)
-    joined, owner = _joined(joined_turns_rad, rotation.size)
-    spreads = Spread.of(motion), Spread.of(np.r_[rotation, joined])
+    spreads = Spread.of(motion), Spread.of(rotation)
     z_motion = _z(motion, spreads[0], motion_mad_floor)
     z_rotation = _z(rotation, spreads[1], rotation_mad_floor_rad)
-    z_joined = _z(joined, spreads[1], rotation_mad_floor_rad)
-    worst = np.zeros(rotation.size)
-    np.maximum.at(worst, owner, z_joined)
-    turn_median = f"{np.degrees(spreads[1].median):+.1f} deg"
     doubts = []
-    flagged = (z_motion > z_threshold) | (z_rotation > z_threshold) | (worst > z_threshold)
-    for k in np.flatnonzero(flagged).tolist():
+    for k in np.flatnonzero((z_motion > z_threshold) | (z_rotation > z_threshold)).tolist():
         reasons = []
         if z_motion[k] > z_threshold:
-            median = f"{100 * spreads[0].median:+.1f} %"
-            reasons.append(_why(f"motion error {100 * motion[k]:+.1f} %", z_motion[k], median))
-        if z_rotation[k] > z_threshold:
-            what = f"rotation error {np.degrees(rotation[k]):+.1f} deg"
-            reasons.append(_why(what, z_rotation[k], turn_median))
-        reasons.extend(
-            _why(
-                f"weak turn {np.degrees(joined[i]):+.1f} deg taken for none",
-                z_joined[i],
-                turn_median,
+            reasons.append(
+                f"motion error {100 * motion[k]:+.1f} % (modified z-score "
+                f"{z_motion[k]:.1f}; run median {100 * spreads[0].median:+.1f} %)"
             )
-            for i in np.flatnonzero((owner == k) & (z_joined > z_threshold)).tolist()
-        )
+        if z_rotation[k] > z_threshold:
+            reasons.append(
+                f"rotation error {np.degrees(rotation[k]):+.1f} deg (modified "
+                f"z-score {z_rotation[k]:.1f}; run median "
+                f"{np.degrees(spreads[1].median):+.1f} deg)"
+            )
         doubts.append(Doubt(k, "; ".join(reasons)))
     return NoiseEstimate(spreads[0], spreads[1], tuple(doubts))
-
-
-def _why(what: str, z: float, median: str) -> str:
-    return f"{what} (modified z-score {z:.1f}; run median {median})"
-
-
-def _joined(
-    joined_turns_rad: Sequence[ArrayLike], n_segments: int
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """The joined turns, flat, and the segment each belongs to."""
-    if not len(joined_turns_rad):
-        return np.zeros(0), np.zeros(0, dtype=np.int64)
-    if len(joined_turns_rad) != n_segments:
-        raise HallsnapError(
-            f"joined_turns_rad: expected one entry per segment ({n_segments}), "
-            f"got {len(joined_turns_rad)}"
-        )
-    parts = [np.atleast_1d(np.asarray(j, dtype=np.float64)) for j in joined_turns_rad]
-    owner = np.repeat(np.arange(n_segments), [p.size for p in parts])
-    return np.concatenate(parts), owner
 
 
 def _z(values: NDArray[np.float64], spread: Spread, floor: float) -> NDArray[np.float64]:
@@ -212,8 +169,7 @@ def _z(values: NDArray[np.float64], spread: Spread, floor: float) -> NDArray[np.
 
 
 def noise_of(result: SnapResult, *, z_threshold: float = Z_THRESHOLD) -> NoiseEstimate:
-    """:func:`estimate_noise` of a snap's segments, their joined weak turns counted."""
+    """:func:`estimate_noise` of a snap's segments."""
     motion = np.array([s.motion_error for s in result.segments])
     rotation = np.array([s.rotation_error_rad for s in result.segments])
-    joined = [s.segment.joined_turns_rad for s in result.segments]
-    return estimate_noise(motion, rotation, joined_turns_rad=joined, z_threshold=z_threshold)
+    return estimate_noise(motion, rotation, z_threshold=z_threshold)

@@ -174,17 +174,12 @@ def write_noise(files: OutputSet, corrections: Corrections, *, title: str) -> bo
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Corrections:
-    """Per segment of a finished run: start time, corrections, and doubtful flags.
-
-    ``joined_turns_rad``: per segment, the weak turns the snap took for none (each a
-    rotation correction of its own; see :func:`hallsnap.noise.estimate_noise`).
-    """
+    """Per segment of a finished run: start time, corrections, and doubtful flags."""
 
     t_start_s: NDArray[np.float64]
     motion_error: NDArray[np.float64]
     rotation_error_rad: NDArray[np.float64]
     doubtful: NDArray[np.bool_]
-    joined_turns_rad: tuple[tuple[float, ...], ...] = ()
 
     @classmethod
     def from_summary(cls, summary: dict[str, Any], where: str) -> Corrections:
@@ -195,14 +190,13 @@ class Corrections:
                 [float(s["t_start"]), *(_float_or_nan(s[k]) for k in _CORRECTIONS)] for s in segs
             ]
             doubtful = [bool(s.get("doubtful", False)) for s in segs]
-            joined = tuple(tuple(map(float, s.get("joined_turns_rad", ()))) for s in segs)
         except (KeyError, TypeError, ValueError) as err:
             raise HallsnapError(
                 f"{where}: expected hallsnap's summary.json, whose segments carry t_start, "
                 f"motion_error and rotation_error_rad ({type(err).__name__}: {err})"
             ) from err
         a = np.array(values, dtype=np.float64).reshape(-1, 3)
-        return cls(a[:, 0], a[:, 1], a[:, 2], np.array(doubtful, dtype=bool), joined)
+        return cls(a[:, 0], a[:, 1], a[:, 2], np.array(doubtful, dtype=bool))
 
 
 _CORRECTIONS = ("motion_error", "rotation_error_rad")

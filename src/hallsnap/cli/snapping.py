@@ -258,11 +258,7 @@ def _noise(args: argparse.Namespace) -> int:
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
         raise HallsnapError(f"{summary_path}: expected hallsnap's summary.json: {err}") from err
     corrections = Corrections.from_summary(summary, str(summary_path))
-    noise = estimate_noise(
-        corrections.motion_error,
-        corrections.rotation_error_rad,
-        joined_turns_rad=corrections.joined_turns_rad,
-    )
+    noise = estimate_noise(corrections.motion_error, corrections.rotation_error_rad)
     print(_describe_noise(noise))
     with OutputSet(summary_path.parent) as files:
         write_noise(
