@@ -29,7 +29,7 @@ from hallsnap.cli import main
 from hallsnap.excursion_path import place_excursions
 from hallsnap.geometry import nearest_on_segments
 from hallsnap.io import write_map_json, write_odometry_csv
-from hallsnap.io.results import path_geojson
+from hallsnap.io.results import path_geojson, summary_dict
 from hallsnap.pipeline import route_ids
 from hallsnap.search import excursions
 from hallsnap.search.excursions import chord_cost, snap_excursions
@@ -554,7 +554,7 @@ def test_geojson_turnaround_points_are_where_the_path_turned() -> None:
     points = [f for f in features if f["properties"]["kind"] == "turnaround"]
     assert [f["properties"]["id"] for f in points] == [run.hmap.ids[u.node] for u in backs]
     for f, u in zip(points, backs, strict=True):
-        assert f["geometry"]["coordinates"] == pytest.approx(list(u.xy_m), abs=1e-6)
+        assert f["geometry"]["coordinates"] == pytest.approx(list(u.xy_m), abs=1e-4)
     assert backs[0].xy_m != tuple(run.hmap.xy_m[backs[0].node])
 
 
@@ -676,3 +676,23 @@ def test_the_cli_does_not_try_excursions_with_plain_options(
     summary = _strict_json((tmp_path / "out" / "summary.json").read_text())
     assert summary["metric"] == "gaussian"
     assert summary["alternatives"]
+
+
+def test_a_log_all_off_the_map_from_between_points_has_outputs(tmp_path: Path) -> None:
+    """The path never leaves its first point: that point is its route, no IndexError."""
+    hmap = HallwayMap.from_records(*HALL_40M)
+    odo = legs_odometry((Q, 3.0), (-Q, 2.0))
+    run = snap_odometry(hmap, odo, start_at_pose(hmap, 5.3, 0.0, 0.0), excursions=True)
+    assert [s.off_map for s in run.result.segments] == [True]
+    assert route_ids(run) == ["A~B@5"]
+    summary = summary_dict(run)
+    assert summary["intersections"] == ["A~B@5"]
+    assert summary["start"]["intersection"] == "A~B@5"
+    kinds = [f["properties"]["kind"] for f in path_geojson(run)["features"]]
+    assert kinds == ["path", "excursion"]
+    write_map_json(tmp_path / "map.json", hmap)
+    write_odometry_csv(tmp_path / "odo.csv", odo)
+    argv = ["snap", str(tmp_path / "map.json"), str(tmp_path / "odo.csv")]
+    argv += ["--start-pose", "5.3,0,0", "--no-plot", "--out", str(tmp_path / "out")]
+    assert main(argv) == 0
+    assert _strict_json((tmp_path / "out" / "summary.json").read_text())["excursions"]

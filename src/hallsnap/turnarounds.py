@@ -122,6 +122,8 @@ def waypoints(
     off the map that came back where it left, :mod:`hallsnap.search.excursions`) is
     listed once; ``jumps`` are the places in ``nodes`` reached by an excursion from the
     one before (:func:`excursion_jumps`), and the path does not turn back across one.
+    A path that never leaves its first point (a log all off the map from a start between
+    intersections) is that point.
 
     Examples
     --------
@@ -135,7 +137,7 @@ def waypoints(
     flags = hmap.turnaround
     kept = _distinct(nodes)
     nodes = [nodes[k] for k in kept]
-    if not flags.any():
+    if not flags.any() or len(nodes) == 1:  # one point: where it stayed, whatever it is
         return tuple(nodes)
     back = np.asarray(_reversals(nodes, _kept_jumps(kept, jumps)), dtype=np.bool_)
     out = [n for n, keep in zip(nodes, ~flags[list(nodes)] | back, strict=True) if keep]

@@ -254,15 +254,15 @@ def _waypoints(match: PathMatch, passed: NDArray[np.int64]) -> list[dict[str, An
         for i in seen
         if not hmap.turnaround[i]
     ]
-    backs = np.flatnonzero(hmap.turnaround[passed]).tolist()
-    for k, u in zip(backs, turnarounds(match), strict=True):
+    backs = np.flatnonzero(hmap.turnaround[passed]).tolist() if passed.size > 1 else []
+    for k, u in zip(backs, turnarounds(match), strict=True):  # a lone point is no turn back
         points.append(_point("turnaround", hmap.ids[u.node], [k], u.xy_m))
     return sorted(points, key=lambda f: f["properties"]["order"][0])
 
 
 def _point(kind: str, name: str, order: list[int], xy_m: Any) -> dict[str, Any]:
     props = {"kind": kind, "id": name, "order": order}
-    geometry = {"type": "Point", "coordinates": [float(v) for v in xy_m]}
+    geometry = {"type": "Point", "coordinates": [round(float(v), 4) for v in xy_m]}
     return {"type": "Feature", "properties": props, "geometry": geometry}
 
 
