@@ -10,8 +10,10 @@ no maps are marked for them and nothing is tuned on them, so they are snapped he
 one of our own maps, which says nothing about accuracy; it only shows that the command
 copes with their rates, clocks and formats).  Every log is run twice when it has a raw
 CARMEN file, from the converted ``odometry.csv`` and from the raw log, each as
-``hallsnap snap MAP LOG --start auto --no-plot`` in-process, and the table gives the exit
-code, the time, and the first line the command printed.  A log whose raw format hallsnap
+``hallsnap snap MAP LOG --start auto --no-plot`` in-process, and again from the map's first
+intersection (``--start NODE``, every heading), where the command also tries excursions;
+the table gives the exit code, the time, the first line the command printed and what it
+says of excursions.  A log whose raw format hallsnap
 does not read (MRPT ``.rawlog``) must fail with exit code 2 and a one-line error.
 """
 
@@ -25,6 +27,7 @@ import time
 from pathlib import Path
 
 from hallsnap.cli import main as hallsnap_main
+from hallsnap.io import read_map
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT.parent / "shared" / "data" / "real"
@@ -39,32 +42,39 @@ def inputs(name: str) -> list[Path]:
     return [folder / "odometry.csv", *raw]
 
 
-def run_once(map_path: Path, log: Path, out: Path) -> tuple[int, float, str]:
-    """Exit code, seconds and the first printed line of one in-process snap."""
+def run_once(map_path: Path, log: Path, out: Path, start: str) -> tuple[int, float, str]:
+    """Exit code, seconds and the first printed line (or the error) of one in-process snap."""
     printed = io.StringIO()
-    start = time.perf_counter()
+    tic = time.perf_counter()
     with contextlib.redirect_stdout(printed), contextlib.redirect_stderr(printed):
         code = hallsnap_main(
-            ["snap", str(map_path), str(log), "--start", "auto", "--no-plot", "--out", str(out)]
+            ["snap", str(map_path), str(log), "--start", start, "--no-plot", "--out", str(out)]
         )
     lines = printed.getvalue().strip().splitlines()
-    return code, time.perf_counter() - start, lines[0] if lines else ""
+    auto = [ln for ln in lines if ln.startswith("excursions (auto)")]
+    first = lines[0] if lines else ""
+    return code, time.perf_counter() - tic, " ".join([first, *auto])
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--map", type=Path, default=ROOT / "examples" / "aces" / "map.json")
     args = parser.parse_args(argv)
-    print("| log | input | exit | time | first line |\n|---|---|---:|---:|---|")
+    first_node = read_map(args.map).ids[0]
+    print("| log | input | start | exit | time | first line |\n|---|---|---|---:|---:|---|")
     bad = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name in LOGS:
             for k, log in enumerate(inputs(name)):
-                code, seconds, line = run_once(args.map, log, Path(tmp) / f"{name}-{k}")
-                expected = 2 if log.suffix == ".rawlog" else 0
-                bad += code != expected or "Traceback" in line
-                shown = line.replace("|", "/")[:90]
-                print(f"| {name} | {log.name} | {code} | {seconds:.2f} s | {shown} |")
+                for start in ("auto", first_node):  # unknown; known (excursions tried)
+                    out = Path(tmp) / f"{name}-{k}-{start}"
+                    code, seconds, line = run_once(args.map, log, out, start)
+                    expected = 2 if log.suffix == ".rawlog" else 0
+                    bad += code != expected or "Traceback" in line
+                    shown = line.replace("|", "/")[:160]
+                    print(
+                        f"| {name} | {log.name} | {start} | {code} | {seconds:.2f} s | {shown} |"
+                    )
     print(f"\n{bad} unexpected result(s)")
     return 1 if bad else 0
 
