@@ -596,7 +596,6 @@ def test_auto_keeps_the_plain_snap_where_the_log_stays_on_the_map() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "reason"),
     [
-        ({"starts": None}, "not tried: the start is not known"),
         ({"method": "greedy"}, "not tried: method 'greedy' (excursions need global search)"),
         ({"metric": "gaussian"}, "not tried: a metric was chosen"),
     ],
@@ -613,6 +612,19 @@ def test_auto_does_not_try_what_excursions_cannot_do(kwargs: Any, reason: str) -
     assert route_ids(run) == route_ids(plain)
     assert run.result.score == plain.result.score
     assert check.as_dict()["off_map_fraction"] is None
+
+
+def test_auto_with_an_unknown_start_starts_where_the_plain_snap_did() -> None:
+    """Here the room visit misleads the plain snap's start (B, not A), and so this one."""
+    run = snap_odometry(CORRIDOR, _room_visit(), None, excursions="auto")
+    plain = snap_odometry(CORRIDOR, _room_visit(), None)
+    check = run.excursion_check
+    assert check is not None
+    assert (check.tried, check.taken) == (True, True)
+    assert check.reason.endswith("(from the start the plain snap found, B)")
+    assert run.result.metric == "excursions"
+    assert np.array_equal(run.result.start.xy_m, plain.result.start.xy_m)
+    assert run.result.start.heading_rad == plain.result.start.heading_rad
 
 
 def test_auto_does_not_try_a_log_too_long(monkeypatch: pytest.MonkeyPatch) -> None:

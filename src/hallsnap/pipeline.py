@@ -41,7 +41,16 @@ from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
-from hallsnap.search import Method, Metric, Ranked, SnapResult, Start, alternatives, snap
+from hallsnap.search import (
+    Method,
+    Metric,
+    Ranked,
+    SnapResult,
+    Start,
+    alternatives,
+    snap,
+    start_at_pose,
+)
 from hallsnap.search.excursions import snap_excursions
 from hallsnap.search.joins import decide
 from hallsnap.segment import Segment, segment_turns
@@ -211,9 +220,10 @@ def snap_odometry(
     which have no rooms (a turnaround point every metre lets a segment stop anywhere).
 
     With ``excursions="auto"`` (what ``hallsnap snap`` does by default), the log is
-    snapped without excursions, and with them too unless ``starts`` is ``None``,
-    ``method`` is not global, ``metric`` is given or the log has more than
-    ``AUTO_MAX_SAMPLES`` (500,000) samples; the snap with excursions is kept if it leaves
+    snapped without excursions, and with them too (from the start the plain snap found
+    if ``starts`` is ``None``) unless ``method`` is not global, ``metric`` is given or the
+    log has more than ``AUTO_MAX_SAMPLES`` (500,000) samples; the snap with excursions is
+    kept if it leaves
     the map for at least ``AUTO_OFF_MAP_FRACTION`` (2 %) of its travel (the real logs:
     aces 4.6 %, intel 34 %, fr079 69 %; 180 simulated walks without rooms: at most
     0.7 %), and the plain one if not, or if the search with excursions fails.
@@ -263,14 +273,13 @@ def snap_odometry(
         _snap_with_excursions,
         hmap,
         odometry,
-        starts,
         method=method,
         spacing_m=turnaround_spacing_m or EXCURSION_SPACING_M,
         straight_tolerance_deg=straight_tolerance_deg,
         open_end=open_end,
     )
     if mode is True:
-        return away()
+        return away(starts)
     threshold = turn_threshold_rad(hmap) if min_turn_rad is None else min_turn_rad
     segments = segment_turns(
         odometry,
@@ -299,7 +308,8 @@ def snap_odometry(
     plain = PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
     if mode is False:
         return plain
-    return _auto(plain, away, _why_not_away(starts, method, metric, len(odometry)))
+    why_not = _why_not_away(method, metric, len(odometry))
+    return _auto(plain, hmap, starts, away, why_not)
 
 
 def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
@@ -308,12 +318,8 @@ def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
     raise SnapError(f"excursions: expected True, False or 'auto', got {excursions!r}")
 
 
-def _why_not_away(
-    starts: Sequence[Start] | None, method: str | Method, metric: object, n_samples: int
-) -> str:
+def _why_not_away(method: str | Method, metric: object, n_samples: int) -> str:
     """Why ``excursions="auto"`` does not try excursions ('' if it does)."""
-    if starts is None:
-        return "not tried: the start is not known"
     if _method_value(method) != Method.GLOBAL.value:
         return f"not tried: method {_method_value(method)!r} (excursions need global search)"
     if metric is not None:
@@ -323,13 +329,28 @@ def _why_not_away(
     return ""
 
 
-def _auto(plain: PathMatch, away: Callable[[], PathMatch], why_not: str) -> PathMatch:
-    """``excursions="auto"``: the snap with excursions if it leaves the map enough."""
+def _auto(
+    plain: PathMatch,
+    hmap: HallwayMap,
+    starts: Sequence[Start] | None,
+    away: Callable[[Sequence[Start]], PathMatch],
+    why_not: str,
+) -> PathMatch:
+    """``excursions="auto"``: the snap with excursions if it leaves the map enough.
+
+    With an unknown start, from the start the plain snap found (its pose and heading).
+    """
     if why_not:
         check = ExcursionCheck(False, False, float("nan"), 0, why_not)
         return dataclasses.replace(plain, excursion_check=check)
+    where = ""
+    if starts is None:
+        found_at = plain.result.start
+        x, y = (float(v) for v in found_at.xy_m)
+        starts = start_at_pose(hmap, x, y, found_at.heading_rad)
+        where = f" (from the start the plain snap found, {plain.hmap.ids[found_at.node]})"
     try:
-        found = away()
+        found = away(starts)
     except SnapError as err:
         check = ExcursionCheck(True, False, float("nan"), 0, f"tried, and failed: {err}")
         return dataclasses.replace(plain, excursion_check=check)
@@ -346,7 +367,7 @@ def _auto(plain: PathMatch, away: Callable[[], PathMatch], why_not: str) -> Path
         + ("" if taken else f" (under {100 * AUTO_OFF_MAP_FRACTION:g} %): not taken")
         + (": taken" if taken else "")
     )
-    check = ExcursionCheck(True, taken, share, n, reason)
+    check = ExcursionCheck(True, taken, share, n, reason + where)
     return dataclasses.replace(found if taken else plain, excursion_check=check)
 
 

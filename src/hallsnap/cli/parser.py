@@ -335,9 +335,10 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         "anywhere on the hallways (turnaround points every --turnarounds M, default 1); "
         "needs a known start; not with --alternatives or --calibrate. Without it (or "
         "--no-excursions), that snap is tried beside the plain one and kept if it leaves "
-        "the map for 2 %% of the travel or more; not tried with an unknown start, "
-        "--method greedy or beam, --alternatives, --calibrate, --metric, --min-turn, "
-        "--min-length, --window or --beam-width, or on logs of over 500,000 samples",
+        "the map for 2 %% of the travel or more (with --start auto, from the start the "
+        "plain snap found); not tried with --method greedy or beam, --alternatives, "
+        "--calibrate, --metric, --min-turn, --min-length, --window or --beam-width, or "
+        "on logs of over 500,000 samples",
     )
     p.add_argument(
         "--no-excursions",
