@@ -205,6 +205,7 @@ def test_demo_finds_the_known_walk(tmp_path: Path, capsys: pytest.CaptureFixture
     assert code == 0
     assert "the path found is the known walk" in printed
     assert "the coldest metre of hallway is 0.5 m from the draughty window" in printed
+    assert "excursions (auto): no excursion off the map: not needed" in printed  # tried
     assert sorted(p.name for p in (tmp_path / "demo").iterdir()) == sorted(
         [*OUTPUTS, "readings.csv", "readings.geojson", "values.png"]
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -684,10 +685,71 @@ def test_the_cli_does_not_try_excursions_with_plain_options(
     """Options only the plain snap has rule 'auto' out, without an error."""
     argv = ["snap", *map(str, room_files), "--start", "A", "--heading", "0", "--no-plot"]
     assert main([*argv, "--alternatives", "2", "--out", str(tmp_path / "out")]) == 0
-    assert "excursions (auto)" not in capsys.readouterr().out
+    why = "not tried: --alternatives given (the plain snap's options)"
+    assert f"excursions (auto): {why}" in capsys.readouterr().out
     summary = _strict_json((tmp_path / "out" / "summary.json").read_text())
     assert summary["metric"] == "gaussian"
     assert summary["alternatives"]
+    assert summary["excursions_auto"] == {
+        "tried": False,
+        "taken": False,
+        "off_map_fraction": None,
+        "excursions": 0,
+        "reason": why,
+    }
+    assert main([*argv, "--calibrate", "--metric", "relative", "--out", str(tmp_path / "c")]) == 0
+    assert "not tried: --calibrate, --metric given" in capsys.readouterr().out
+
+
+def test_the_cli_takes_excursions_or_not_excursions() -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["snap", "m.json", "o.csv", "--excursions", "--no-excursions"])
+    assert exc.value.code == 2
+
+
+@pytest.mark.parametrize(
+    ("room_m", "reason"),
+    [
+        (1.0, r"1 excursion off the map, 1\.0 % of the travel \(under 2 %\): not taken"),
+        (1.995, r"1 excursion off the map, 1\.9\d % of the travel \(under 2 %\): not taken"),
+        (3.0, r"1 excursion off the map, 2\.9 % of the travel: taken"),
+    ],
+)
+def test_auto_takes_excursions_from_2_percent_of_the_travel(room_m: float, reason: str) -> None:
+    """A step into a doorway on the way: 2 x room_m off the map in about 200 m."""
+    hmap = HallwayMap.from_records(*HALL_40M)
+    legs = [(0.0, 40.0), (np.pi, 40.0), (np.pi, 40.0), (np.pi, 20.0), (Q, room_m)]
+    legs += [(np.pi, room_m), (Q, 20.0), (np.pi, 40.0)]
+    run = snap_odometry(
+        hmap, legs_odometry(*legs), start_at_node(hmap, "A", 0.0), excursions="auto"
+    )
+    assert run.excursion_check is not None
+    assert re.fullmatch(reason, run.excursion_check.reason)  # 2.0 would read as taken
+    assert (run.result.metric == "excursions") == reason.endswith(": taken")
+    assert route_ids(run) == ["A", "B", "A", "B", "A", "B"]
+
+
+def test_several_starts_are_one_search_from_the_plain_snaps(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A node without a heading: the search with excursions runs once, not per heading."""
+    import hallsnap.pipeline as pipeline
+
+    calls: list[int] = []
+    real = pipeline.snap_excursions
+
+    def counted(*args: Any, **kwargs: Any) -> Any:
+        calls.append(len(args[2]))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "snap_excursions", counted)
+    (start,) = start_at_node(CORRIDOR, "A", 0.0)
+    starts = [dataclasses.replace(start, heading_rad=h) for h in (np.pi, 0.0)]
+    run = snap_odometry(CORRIDOR, _room_visit(), starts, excursions="auto")
+    assert calls == [1]
+    assert run.excursion_check is not None
+    assert run.excursion_check.reason.endswith("(from the start the plain snap found, A)")
+    assert route_ids(run) == ["A", "C", "N"]
 
 
 def test_a_log_all_off_the_map_from_between_points_has_outputs(tmp_path: Path) -> None:

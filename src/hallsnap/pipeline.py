@@ -57,6 +57,7 @@ from hallsnap.segment import Segment, segment_turns
 from hallsnap.turnarounds import anchor_starts, route_of, waypoints
 
 __all__ = [
+    "AUTO_MAX_POINTS",
     "AUTO_MAX_SAMPLES",
     "AUTO_OFF_MAP_FRACTION",
     "EXCURSION_SPACING_M",
@@ -74,7 +75,8 @@ __all__ = [
 TURNAROUND_SPACING_M = 2.0  # the spacing suggested for turnaround points (off by default)
 EXCURSION_SPACING_M = 1.0  # turnaround points when snapping with excursions
 AUTO_OFF_MAP_FRACTION = 0.02  # excursions="auto" takes excursions off the map for this much
-AUTO_MAX_SAMPLES = 500_000  # ... and tries them on logs of up to this many samples
+AUTO_MAX_SAMPLES = 200_000  # ... and tries them on logs of up to this many samples ...
+AUTO_MAX_POINTS = 5_000  # ... on maps of up to this many points with turnaround points
 
 
 @dataclass(frozen=True, slots=True)
@@ -221,12 +223,13 @@ def snap_odometry(
 
     With ``excursions="auto"`` (what ``hallsnap snap`` does by default), the log is
     snapped without excursions, and with them too (from the start the plain snap found
-    if ``starts`` is ``None``) unless ``method`` is not global, ``metric`` is given or the
-    log has more than ``AUTO_MAX_SAMPLES`` (500,000) samples; the snap with excursions is
-    kept if it leaves
-    the map for at least ``AUTO_OFF_MAP_FRACTION`` (2 %) of its travel (the real logs:
-    aces 4.6 %, intel 34 %, fr079 69 %; 180 simulated walks without rooms: at most
-    0.7 %), and the plain one if not, or if the search with excursions fails.
+    if ``starts`` is ``None`` or holds several) unless ``method`` is not global,
+    ``metric`` is given, the log has more than ``AUTO_MAX_SAMPLES`` (200,000) samples or
+    the map more than ``AUTO_MAX_POINTS`` (5,000) points with turnaround points; the snap
+    with excursions is kept if it leaves the map for at least ``AUTO_OFF_MAP_FRACTION``
+    (2 %) of its travel (the real logs: aces 4.6 %, intel 34 %, fr079 69 %; 180 simulated
+    walks without rooms: at most 0.7 %), and the plain one if not, or if the search with
+    excursions fails.
     :attr:`PathMatch.excursion_check` says which, and why.
     ``window_s``, ``min_turn_rad``, ``min_length_m``, ``settle_m`` and ``metric`` do not
     apply; ``open_end`` lifts the prior against ending at a turnaround point.
@@ -308,7 +311,8 @@ def snap_odometry(
     plain = PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
     if mode is False:
         return plain
-    why_not = _why_not_away(method, metric, len(odometry))
+    spacing = turnaround_spacing_m or EXCURSION_SPACING_M
+    why_not = _why_not_away(method, metric, len(odometry), _points_with(hmap, spacing))
     return _auto(plain, hmap, starts, away, why_not)
 
 
@@ -318,7 +322,12 @@ def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
     raise SnapError(f"excursions: expected True, False or 'auto', got {excursions!r}")
 
 
-def _why_not_away(method: str | Method, metric: object, n_samples: int) -> str:
+def _points_with(hmap: HallwayMap, spacing_m: float) -> int:
+    """How many points ``hmap.with_turnaround_points(spacing_m=spacing_m)`` has, about."""
+    return len(hmap) + int(np.sum(np.floor(hmap.hallway_lengths_m() / spacing_m)))
+
+
+def _why_not_away(method: str | Method, metric: object, n_samples: int, n_points: int) -> str:
     """Why ``excursions="auto"`` does not try excursions ('' if it does)."""
     if _method_value(method) != Method.GLOBAL.value:
         return f"not tried: method {_method_value(method)!r} (excursions need global search)"
@@ -326,6 +335,11 @@ def _why_not_away(method: str | Method, metric: object, n_samples: int) -> str:
         return "not tried: a metric was chosen (excursions have their own cost)"
     if n_samples > AUTO_MAX_SAMPLES:
         return f"not tried: {n_samples:,} samples, more than {AUTO_MAX_SAMPLES:,}"
+    if n_points > AUTO_MAX_POINTS:
+        return (
+            f"not tried: the map with a turnaround point every metre or so has about "
+            f"{n_points:,} points, more than {AUTO_MAX_POINTS:,}"
+        )
     return ""
 
 
@@ -338,13 +352,14 @@ def _auto(
 ) -> PathMatch:
     """``excursions="auto"``: the snap with excursions if it leaves the map enough.
 
-    With an unknown start, from the start the plain snap found (its pose and heading).
+    With an unknown start, or several (a node without a heading), from the start the
+    plain snap found (its pose and heading): one search, not one per heading.
     """
     if why_not:
         check = ExcursionCheck(False, False, float("nan"), 0, why_not)
         return dataclasses.replace(plain, excursion_check=check)
     where = ""
-    if starts is None:
+    if starts is None or len(starts) > 1:
         found_at = plain.result.start
         x, y = (float(v) for v in found_at.xy_m)
         starts = start_at_pose(hmap, x, y, found_at.heading_rad)
@@ -360,10 +375,15 @@ def _auto(
     share = off / travel if travel > 0 else 0.0
     taken = share >= AUTO_OFF_MAP_FRACTION
     n = sum(s.off_map for s in pieces)
+    pct = (
+        f"{100 * share:.1f}"
+        if taken or share < AUTO_OFF_MAP_FRACTION - 5e-4
+        else f"{100 * share:.2f}"
+    )
     reason = (
         "no excursion off the map: not needed"
         if n == 0
-        else f"{n} excursion{'s' * (n != 1)} off the map, {100 * share:.1f} % of the travel"
+        else f"{n} excursion{'s' * (n != 1)} off the map, {pct} % of the travel"
         + ("" if taken else f" (under {100 * AUTO_OFF_MAP_FRACTION:g} %): not taken")
         + (": taken" if taken else "")
     )

@@ -325,7 +325,8 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         help="let the device turn back in the middle of a hallway, at points this far "
         "apart, e.g. 2 (default 0: only at intersections; not with --method greedy)",
     )
-    p.add_argument(
+    rooms = p.add_mutually_exclusive_group()
+    rooms.add_argument(
         "--excursions",
         action="store_const",
         const="on",
@@ -333,19 +334,19 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         help="the device may leave the map (into rooms) and come back: cut the log into "
         "chords of its track and snap them by global search with excursions, landing "
         "anywhere on the hallways (turnaround points every --turnarounds M, default 1); "
-        "needs a known start; not with --alternatives or --calibrate. Without it (or "
-        "--no-excursions), that snap is tried beside the plain one and kept if it leaves "
-        "the map for 2 %% of the travel or more (with --start auto, from the start the "
-        "plain snap found); not tried with --method greedy or beam, --alternatives, "
-        "--calibrate, --metric, --min-turn, --min-length, --window or --beam-width, or "
-        "on logs of over 500,000 samples",
+        "needs a known start; not with --alternatives or --calibrate. Given neither this "
+        "nor --no-excursions, that snap is tried beside the plain one and kept if it "
+        "leaves the map for 2 %% of the travel or more (with --start auto or without "
+        "--heading, from the start the plain snap found); not tried with --method greedy "
+        "or beam, --alternatives, --calibrate, --metric, --min-turn, --min-length, "
+        "--window or --beam-width, on logs of over 200,000 samples or maps of over 5 km",
     )
-    p.add_argument(
+    rooms.add_argument(
         "--no-excursions",
         dest="excursions",
         action="store_const",
         const="off",
-        help="snap onto the map only (do not try excursions)",
+        help="snap onto the map only: do not try excursions",
     )
     p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"

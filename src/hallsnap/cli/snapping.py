@@ -47,7 +47,13 @@ from hallsnap.outputs import (
     write_noise,
     write_snap,
 )
-from hallsnap.pipeline import PathMatch, route_alternatives, route_ids, snap_odometry
+from hallsnap.pipeline import (
+    ExcursionCheck,
+    PathMatch,
+    route_alternatives,
+    route_ids,
+    snap_odometry,
+)
 from hallsnap.search import (
     Start,
     start_at_node,
@@ -99,13 +105,13 @@ def _run(
         excursions=_excursions(args),
     )
     if not getattr(args, "calibrate", False):
-        return snapper(odometry), None
+        return _ruled_out(snapper(odometry), args), None
     # estimated on the map as given: with turnaround points a reversal lands wherever the
     # distance fits, which hides motion-scale error from the estimate
     calibrated = calibrate(odometry, functools.partial(snapper, turnaround_spacing_m=None))
     if args.turnarounds:
         calibrated = dataclasses.replace(calibrated, match=snapper(calibrated.match.odometry))
-    return calibrated.match, calibrated
+    return _ruled_out(calibrated.match, args), calibrated
 
 
 def _snap(args: argparse.Namespace) -> int:
@@ -190,6 +196,16 @@ def _excursions(args: argparse.Namespace) -> bool | Literal["auto"]:
     if args.excursions == "auto":
         return False if _plain_options(args) else "auto"
     return bool(args.excursions == "on")
+
+
+def _ruled_out(match: PathMatch, args: argparse.Namespace) -> PathMatch:
+    """``match`` saying why 'auto' did not try excursions, where options ruled it out."""
+    given = _plain_options(args)
+    if args.excursions != "auto" or not given:
+        return match
+    reason = f"not tried: {', '.join(given)} given (the plain snap's options)"
+    check = ExcursionCheck(False, False, float("nan"), 0, reason)
+    return dataclasses.replace(match, excursion_check=check)
 
 
 def _print_snap(done: _SnapRun, units: str | None) -> None:
