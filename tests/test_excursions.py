@@ -168,10 +168,15 @@ def test_a_log_too_long_for_the_table_is_refused(monkeypatch: pytest.MonkeyPatch
         snap_excursions(CORRIDOR, segs, start_at_node(CORRIDOR, "A", 0.0))
 
 
-def test_excursions_need_a_known_start_and_global_search() -> None:
+def test_excursions_need_global_search_and_find_an_unknown_start_by_the_plain_snap() -> None:
     odo = _room_visit()
+    run = snap_odometry(CORRIDOR, odo, None, excursions=True)
+    plain = snap_odometry(CORRIDOR, odo, None)
+    assert run.result.metric == "excursions"
+    assert np.array_equal(run.result.start.xy_m, plain.result.start.xy_m)
+    assert run.excursion_check is None
     with pytest.raises(SnapError, match="excursions: expected a known start"):
-        snap_odometry(CORRIDOR, odo, None, excursions=True)
+        snap_odometry(CORRIDOR, odo, None, excursions=True, method="beam")
     with pytest.raises(SnapError, match="expected method 'global'"):
         snap_odometry(
             CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True, method="beam"
@@ -265,12 +270,16 @@ def test_what_excursions_cannot_do_is_one_line_and_exit_2(
     assert not (tmp_path / "out").exists()
 
 
-def test_excursions_with_an_unknown_start_is_exit_2(
-    room_files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+def test_excursions_with_an_unknown_start_start_where_the_plain_snap_does(
+    room_files: tuple[Path, Path], tmp_path: Path
 ) -> None:
-    argv = ["snap", *map(str, room_files), "--start", "auto", "--excursions"]
-    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
-    assert "excursions: expected a known start" in capsys.readouterr().err
+    argv = ["snap", *map(str, room_files), "--start", "auto", "--no-plot"]
+    assert main([*argv, "--excursions", "--out", str(tmp_path / "on")]) == 0
+    assert main([*argv, "--no-excursions", "--out", str(tmp_path / "off")]) == 0
+    on, off = (_strict_json((tmp_path / d / "summary.json").read_text()) for d in ("on", "off"))
+    assert on["metric"] == "excursions"
+    assert on["excursions_auto"] is None
+    assert (on["start"]["x"], on["start"]["y"]) == (off["start"]["x"], off["start"]["y"])
 
 
 def test_a_log_that_ends_in_a_room_is_not_pulled_back_to_the_map() -> None:

@@ -216,10 +216,11 @@ def snap_odometry(
     corrections, are those of the log so straightened.  Its samples are placed by
     :func:`hallsnap.place_excursions`.  It is what real robot logs need
     (``benchmarks/README.md``: on the intel and fr079 logs, within 2 m 32 -> 99 % and
-    13 -> 48 %), and it is off by default because it needs a known start, has only
-    global search, keeps a table of segments times states
-    (:data:`hallsnap.search.excursions.MAX_CELLS`), and does worse on simulated walks,
-    which have no rooms (a turnaround point every metre lets a segment stop anywhere).
+    13 -> 48 %); with ``starts=None`` it starts where the plain snap (run first) finds
+    the start.  It is off by default because it has only global search, keeps a table
+    of segments times states (:data:`hallsnap.search.excursions.MAX_CELLS`), and does
+    worse on simulated walks, which have no rooms (a turnaround point every metre lets a
+    segment stop anywhere).
 
     With ``excursions="auto"`` (what ``hallsnap snap`` does by default), the log is
     snapped without excursions, and with them too (from the start the plain snap found
@@ -244,7 +245,7 @@ def snap_odometry(
     SnapError
         If ``turnaround_spacing_m`` is neither ``None`` nor a positive finite number, or
         ``excursions`` not ``True``, ``False`` or ``"auto"``; with ``excursions=True``,
-        if ``starts`` is ``None`` or ``method`` is not global (and as
+        if ``method`` is not global (and as
         :func:`hallsnap.snap` and :func:`~hallsnap.search.excursions.snap_excursions` do).
 
     Examples
@@ -281,7 +282,7 @@ def snap_odometry(
         straight_tolerance_deg=straight_tolerance_deg,
         open_end=open_end,
     )
-    if mode is True:
+    if mode is True and (starts is not None or _method_value(method) != Method.GLOBAL.value):
         return away(starts)
     threshold = turn_threshold_rad(hmap) if min_turn_rad is None else min_turn_rad
     segments = segment_turns(
@@ -311,9 +312,18 @@ def snap_odometry(
     plain = PathMatch(odometry, tuple(s.segment for s in result.segments), result, path, on)
     if mode is False:
         return plain
+    if mode is True:  # with an unknown start: from the one the plain snap found
+        return away(_start_found(hmap, plain))
     spacing = turnaround_spacing_m or EXCURSION_SPACING_M
     why_not = _why_not_away(method, metric, len(odometry), _points_with(hmap, spacing))
     return _auto(plain, hmap, starts, away, why_not)
+
+
+def _start_found(hmap: HallwayMap, plain: PathMatch) -> tuple[Start, ...]:
+    """The start ``plain`` was snapped from, as a pose on ``hmap``."""
+    found_at = plain.result.start
+    x, y = (float(v) for v in found_at.xy_m)
+    return start_at_pose(hmap, x, y, found_at.heading_rad)
 
 
 def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
@@ -360,10 +370,10 @@ def _auto(
         return dataclasses.replace(plain, excursion_check=check)
     where = ""
     if starts is None or len(starts) > 1:
-        found_at = plain.result.start
-        x, y = (float(v) for v in found_at.xy_m)
-        starts = start_at_pose(hmap, x, y, found_at.heading_rad)
-        where = f" (from the start the plain snap found, {plain.hmap.ids[found_at.node]})"
+        starts = _start_found(hmap, plain)
+        where = (
+            f" (from the start the plain snap found, {plain.hmap.ids[plain.result.start.node]})"
+        )
     try:
         found = away(starts)
     except SnapError as err:
