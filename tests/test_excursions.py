@@ -175,7 +175,7 @@ def test_excursions_need_global_search_and_find_an_unknown_start_by_the_plain_sn
     assert run.result.metric == "excursions"
     assert np.array_equal(run.result.start.xy_m, plain.result.start.xy_m)
     assert run.excursion_check is None
-    with pytest.raises(SnapError, match="excursions: expected a known start"):
+    with pytest.raises(SnapError, match="expected method 'global'"):  # not about the start
         snap_odometry(CORRIDOR, odo, None, excursions=True, method="beam")
     with pytest.raises(SnapError, match="expected method 'global'"):
         snap_odometry(
@@ -779,3 +779,37 @@ def test_a_log_all_off_the_map_from_between_points_has_outputs(tmp_path: Path) -
     argv += ["--start-pose", "5.3,0,0", "--no-plot", "--out", str(tmp_path / "out")]
     assert main(argv) == 0
     assert _strict_json((tmp_path / "out" / "summary.json").read_text())["excursions"]
+
+
+def test_an_unknown_start_that_turns_first_is_kept_as_the_plain_snap_found_it() -> None:
+    """The log starts with a turn on the spot: the start the plain snap finds has a
+    heading along no hallway there.  The search with excursions takes it as it is (made a
+    start pose again, it found no hallway along it and the snap failed)."""
+    legs = [(-Q, 8.0), (-Q, 5.0), (Q, 3.0), (np.pi, 3.0), (-Q, 5.0), (-Q, 12.0), (Q, 12.0)]
+    odo = legs_odometry(*legs)
+    plain = snap_odometry(CORRIDOR, odo, None)
+    found = plain.result.start
+    with pytest.raises(SnapError, match="expected within 5 m of a hallway along its heading"):
+        start_at_pose(CORRIDOR, float(found.xy_m[0]), float(found.xy_m[1]), found.heading_rad)
+    for mode in ("auto", True):
+        run = snap_odometry(CORRIDOR, odo, None, excursions=mode)
+        assert run.result.metric == "excursions"
+        assert run.result.start.node == found.node
+        assert run.result.start.heading_rad == found.heading_rad
+
+
+def test_auto_does_not_try_a_map_too_big(monkeypatch: pytest.MonkeyPatch) -> None:
+    import hallsnap.pipeline as pipeline
+
+    monkeypatch.setattr(pipeline, "AUTO_MAX_POINTS", 10)
+    starts = start_at_node(CORRIDOR, "A", 0.0)
+    for spacing, points in ((None, 43), (2.0, 22)):
+        run = snap_odometry(
+            CORRIDOR, _room_visit(), starts, excursions="auto", turnaround_spacing_m=spacing
+        )
+        assert run.excursion_check is not None
+        assert run.excursion_check.reason == (
+            f"not tried: the map with turnaround points every {spacing or 1:g} m has "
+            f"{points} points, more than 10"
+        )
+        assert points == len(CORRIDOR.with_turnaround_points(spacing_m=spacing or 1.0))

@@ -320,3 +320,15 @@ def test_moves_of_the_toy_maps_equal_the_reference() -> None:
         expected = reference_moves(hmap, float(np.radians(10.0)), 25.0)
         assert tuple(moves.nodes) == expected["nodes"], name
         assert np.array_equal(moves.length_m, expected["length_m"]), name
+
+
+@pytest.mark.parametrize("spacing_m", [0.5, 1.0, 2.0, 3.7])
+def test_the_count_of_points_with_turnaround_points_is_exact(spacing_m: float) -> None:
+    """Without building the map: hallways under two spacings are not cut."""
+    points = [("A", 0, 0), ("B", 40, 0), ("C", 40, 1.5), ("D", 40, 25.3), ("E", 3.9, 0)]
+    hmap = HallwayMap.from_records(points, [("A", "E"), ("E", "B"), ("B", "C"), ("C", "D")])
+    fine = hmap.with_turnaround_points(spacing_m=spacing_m)
+    assert hmap.count_with_turnaround_points(spacing_m=spacing_m) == len(fine)
+    assert fine.count_with_turnaround_points(spacing_m=spacing_m) == len(
+        fine.with_turnaround_points(spacing_m=spacing_m)
+    )

@@ -321,6 +321,19 @@ class HallwayMap:
         turn = turn[(came != leave) & (turn > np.radians(straight_tolerance_deg))]
         return min(np.pi, float(turn.min(initial=np.inf)))
 
+    def count_with_turnaround_points(self, *, spacing_m: float) -> int:
+        """How many points :meth:`with_turnaround_points` would give, without building it.
+
+        Examples
+        --------
+        >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 15, 0), ("C", 15, 3)],
+        ...                                [("A", "B"), ("B", "C")])
+        >>> hmap.count_with_turnaround_points(spacing_m=5.0)
+        5
+        """
+        pieces = _pieces(self.hallway_lengths_m(), spacing_m)
+        return len(self) + int(np.sum(pieces - 1))
+
     def with_turnaround_points(self, *, spacing_m: float) -> HallwayMap:
         """A copy of the map with turnaround points every ``spacing_m`` along its hallways.
 
@@ -360,11 +373,8 @@ class HallwayMap:
         >>> [(fine.ids[i], fine.ids[j]) for i, j in fine.hallways.tolist()]
         [('A', 'A~B@5'), ('A~B@5', 'A~B@10'), ('A~B@10', 'B'), ('B', 'C')]
         """
-        if not (np.isfinite(spacing_m) and spacing_m > 0):
-            raise MapError(f"spacing_m: expected a positive finite distance, got {spacing_m}")
         length = self.hallway_lengths_m()
-        pieces = np.where(length >= 2 * spacing_m, np.round(length / spacing_m), 1)
-        pieces = pieces.astype(np.int64)
+        pieces = _pieces(length, spacing_m)
         new = pieces - 1  # points inside each hallway
         hall = np.repeat(np.arange(length.size, dtype=np.int64), new)
         k = concat_ranges(np.ones(length.size, dtype=np.int64), new)  # 1 .. pieces - 1
@@ -418,6 +428,14 @@ class HallwayMap:
         behind, ahead = (i, j) if forward else (j, i)
         offset = float(u[k] * length[k]) if forward else float((1 - u[k]) * length[k])
         return PoseOnHallway(behind, ahead, offset, float(dist[k]), _readonly(proj[k].copy()))
+
+
+def _pieces(length: FloatArray, spacing_m: float) -> IntArray:
+    """Into how many pieces :meth:`HallwayMap.with_turnaround_points` cuts each hallway."""
+    if not (np.isfinite(spacing_m) and spacing_m > 0):
+        raise MapError(f"spacing_m: expected a positive finite distance, got {spacing_m}")
+    pieces = np.where(length >= 2 * spacing_m, np.round(length / spacing_m), 1)
+    return np.asarray(pieces, dtype=np.int64)
 
 
 def _check_points(ids: Sequence[str], xy: FloatArray) -> None:

@@ -49,7 +49,6 @@ from hallsnap.search import (
     Start,
     alternatives,
     snap,
-    start_at_pose,
 )
 from hallsnap.search.excursions import snap_excursions
 from hallsnap.search.joins import decide
@@ -313,17 +312,11 @@ def snap_odometry(
     if mode is False:
         return plain
     if mode is True:  # with an unknown start: from the one the plain snap found
-        return away(_start_found(hmap, plain))
+        return away((plain.result.start,))
     spacing = turnaround_spacing_m or EXCURSION_SPACING_M
-    why_not = _why_not_away(method, metric, len(odometry), _points_with(hmap, spacing))
+    n_points = hmap.count_with_turnaround_points(spacing_m=spacing)
+    why_not = _why_not_away(method, metric, len(odometry), n_points, spacing)
     return _auto(plain, hmap, starts, away, why_not)
-
-
-def _start_found(hmap: HallwayMap, plain: PathMatch) -> tuple[Start, ...]:
-    """The start ``plain`` was snapped from, as a pose on ``hmap``."""
-    found_at = plain.result.start
-    x, y = (float(v) for v in found_at.xy_m)
-    return start_at_pose(hmap, x, y, found_at.heading_rad)
 
 
 def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
@@ -332,12 +325,9 @@ def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
     raise SnapError(f"excursions: expected True, False or 'auto', got {excursions!r}")
 
 
-def _points_with(hmap: HallwayMap, spacing_m: float) -> int:
-    """How many points ``hmap.with_turnaround_points(spacing_m=spacing_m)`` has, about."""
-    return len(hmap) + int(np.sum(np.floor(hmap.hallway_lengths_m() / spacing_m)))
-
-
-def _why_not_away(method: str | Method, metric: object, n_samples: int, n_points: int) -> str:
+def _why_not_away(
+    method: str | Method, metric: object, n_samples: int, n_points: int, spacing_m: float
+) -> str:
     """Why ``excursions="auto"`` does not try excursions ('' if it does)."""
     if _method_value(method) != Method.GLOBAL.value:
         return f"not tried: method {_method_value(method)!r} (excursions need global search)"
@@ -347,7 +337,7 @@ def _why_not_away(method: str | Method, metric: object, n_samples: int, n_points
         return f"not tried: {n_samples:,} samples, more than {AUTO_MAX_SAMPLES:,}"
     if n_points > AUTO_MAX_POINTS:
         return (
-            f"not tried: the map with a turnaround point every metre or so has about "
+            f"not tried: the map with turnaround points every {spacing_m:g} m has "
             f"{n_points:,} points, more than {AUTO_MAX_POINTS:,}"
         )
     return ""
@@ -369,11 +359,9 @@ def _auto(
         check = ExcursionCheck(False, False, float("nan"), 0, why_not)
         return dataclasses.replace(plain, excursion_check=check)
     where = ""
-    if starts is None or len(starts) > 1:
-        starts = _start_found(hmap, plain)
-        where = (
-            f" (from the start the plain snap found, {plain.hmap.ids[plain.result.start.node]})"
-        )
+    if starts is None or len(starts) > 1:  # its node is one of the excursion map's too
+        starts = (plain.result.start,)
+        where = f" (from the start the plain snap found, {plain.hmap.ids[starts[0].node]})"
     try:
         found = away(starts)
     except SnapError as err:
@@ -385,11 +373,9 @@ def _auto(
     share = off / travel if travel > 0 else 0.0
     taken = share >= AUTO_OFF_MAP_FRACTION
     n = sum(s.off_map for s in pieces)
-    pct = (
-        f"{100 * share:.1f}"
-        if taken or share < AUTO_OFF_MAP_FRACTION - 5e-4
-        else f"{100 * share:.2f}"
-    )
+    pct = f"{100 * share:.1f}"
+    if not taken and float(pct) >= 100 * AUTO_OFF_MAP_FRACTION:  # not "2.0 % (under 2 %)"
+        pct = f"{np.floor(10_000 * share) / 100:.2f}"
     reason = (
         "no excursion off the map: not needed"
         if n == 0
@@ -412,11 +398,11 @@ def _snap_with_excursions(
     open_end: bool,
 ) -> PathMatch:
     """:func:`snap_odometry` with ``excursions``: chords, global search, excursions."""
-    if starts is None:
-        raise SnapError("excursions: expected a known start (a node or a pose), got none")
     name = _method_value(method)
     if name != Method.GLOBAL.value:
         raise SnapError(f"excursions: expected method 'global' (the only one), got {name!r}")
+    if starts is None:
+        raise SnapError("excursions: expected a known start (a node or a pose), got none")
     on = hmap.with_turnaround_points(spacing_m=spacing_m)
     anchored = anchor_starts(on, starts) or ()
     best: tuple[SnapResult, Odometry, float] | None = None

@@ -340,7 +340,8 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         "leaves the map for 2 %% of the travel or more (with --start auto or without "
         "--heading, from the start the plain snap found); not tried with --method greedy "
         "or beam, --alternatives, --calibrate, --metric, --min-turn, --min-length, "
-        "--window or --beam-width, on logs of over 200,000 samples or maps of over 5 km",
+        "--window or --beam-width, on logs of over 200,000 samples or maps of over 5,000 "
+        "points with their turnaround points (5 km of hallway at 1 m)",
     )
     rooms.add_argument(
         "--no-excursions",
