@@ -11,8 +11,8 @@ one of our own maps, which says nothing about accuracy; it only shows that the c
 copes with their rates, clocks and formats).  Every log is run twice when it has a raw
 CARMEN file, from the converted ``odometry.csv`` and from the raw log, each as
 ``hallsnap snap MAP LOG --start auto --no-plot`` in-process, and again from the map's first
-intersection (``--start NODE``, every heading), where the command also tries excursions;
-the table gives the exit code, the time, the first line the command printed and what it
+intersection (``--start NODE``, every heading); both try excursions (from the start the
+plain snap finds); the table gives the exit code, the time, the first line the command printed and what it
 says of excursions.  A log whose raw format hallsnap
 does not read (MRPT ``.rawlog``) must fail with exit code 2 and a one-line error.
 """
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for name in LOGS:
             for k, log in enumerate(inputs(name)):
-                for start in ("auto", first_node):  # unknown; known (excursions tried)
+                for start in ("auto", first_node):  # unknown start; a node, every heading
                     out = Path(tmp) / f"{name}-{k}-{start}"
                     code, seconds, line = run_once(args.map, log, out, start)
                     expected = 2 if log.suffix == ".rawlog" else 0

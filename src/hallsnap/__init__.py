@@ -28,7 +28,7 @@ from hallsnap.excursion_path import place_excursions
 from hallsnap.map import HallwayMap, Moves
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
-from hallsnap.pipeline import PathMatch, snap_odometry
+from hallsnap.pipeline import ExcursionCheck, PathMatch, snap_odometry
 from hallsnap.search import (
     Method,
     MetricName,
@@ -48,6 +48,7 @@ from hallsnap.simulate import OdometryNoise, random_walk, walk_odometry
 __version__ = "0.1.0"
 
 __all__ = [
+    "ExcursionCheck",
     "HallsnapError",
     "HallwayMap",
     "InputFileError",

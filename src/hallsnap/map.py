@@ -324,6 +324,11 @@ class HallwayMap:
     def count_with_turnaround_points(self, *, spacing_m: float) -> int:
         """How many points :meth:`with_turnaround_points` would give, without building it.
 
+        Raises
+        ------
+        MapError
+            If ``spacing_m`` is not a positive finite number.
+
         Examples
         --------
         >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 15, 0), ("C", 15, 3)],

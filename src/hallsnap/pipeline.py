@@ -95,6 +95,12 @@ class ExcursionCheck:
         How many excursions it took (0 if not tried).
     reason : str
         Why, in words.
+
+    Examples
+    --------
+    >>> check = ExcursionCheck.not_tried("not tried: method 'greedy'")
+    >>> check.as_dict()["tried"], check.as_dict()["off_map_fraction"], check.reason
+    (False, None, "not tried: method 'greedy'")
     """
 
     tried: bool
@@ -102,6 +108,13 @@ class ExcursionCheck:
     off_map_fraction: float
     excursions: int
     reason: str
+
+    @classmethod
+    def not_tried(cls, reason: str) -> ExcursionCheck:
+        """Excursions ruled out before any search, for ``reason``."""
+        return cls(
+            tried=False, taken=False, off_map_fraction=float("nan"), excursions=0, reason=reason
+        )
 
     def as_dict(self) -> dict[str, Any]:
         """The ``"excursions_auto"`` section of ``summary.json``."""
@@ -316,7 +329,7 @@ def snap_odometry(
     spacing = turnaround_spacing_m or EXCURSION_SPACING_M
     n_points = hmap.count_with_turnaround_points(spacing_m=spacing)
     why_not = _why_not_away(method, metric, len(odometry), n_points, spacing)
-    return _auto(plain, hmap, starts, away, why_not)
+    return _auto(plain, starts, away, why_not)
 
 
 def _excursion_mode(excursions: object) -> bool | Literal["auto"]:
@@ -345,7 +358,6 @@ def _why_not_away(
 
 def _auto(
     plain: PathMatch,
-    hmap: HallwayMap,
     starts: Sequence[Start] | None,
     away: Callable[[Sequence[Start]], PathMatch],
     why_not: str,
@@ -356,8 +368,7 @@ def _auto(
     plain snap found (its pose and heading): one search, not one per heading.
     """
     if why_not:
-        check = ExcursionCheck(False, False, float("nan"), 0, why_not)
-        return dataclasses.replace(plain, excursion_check=check)
+        return dataclasses.replace(plain, excursion_check=ExcursionCheck.not_tried(why_not))
     where = ""
     if starts is None or len(starts) > 1:  # its node is one of the excursion map's too
         starts = (plain.result.start,)
@@ -365,7 +376,10 @@ def _auto(
     try:
         found = away(starts)
     except SnapError as err:
-        check = ExcursionCheck(True, False, float("nan"), 0, f"tried, and failed: {err}")
+        failed = f"tried, and failed: {err}"
+        check = ExcursionCheck(
+            tried=True, taken=False, off_map_fraction=float("nan"), excursions=0, reason=failed
+        )
         return dataclasses.replace(plain, excursion_check=check)
     pieces = found.result.segments
     travel = sum(abs(s.segment.length_m) for s in pieces)
@@ -383,7 +397,9 @@ def _auto(
         + ("" if taken else f" (under {100 * AUTO_OFF_MAP_FRACTION:g} %): not taken")
         + (": taken" if taken else "")
     )
-    check = ExcursionCheck(True, taken, share, n, reason + where)
+    check = ExcursionCheck(
+        tried=True, taken=taken, off_map_fraction=share, excursions=n, reason=reason + where
+    )
     return dataclasses.replace(found if taken else plain, excursion_check=check)
 
 

@@ -173,8 +173,8 @@ def _check_excursion_options(args: argparse.Namespace) -> None:
     It cuts the log into chords (no turn window or thresholds) and snaps them by its own
     global search and cost, to one path.
     """
-    for option in _plain_options(args):
-        raise HallsnapError(f"{option}: not with --excursions (one path, from chords)")
+    if given := _plain_options(args):
+        raise HallsnapError(f"{given[0]}: not with --excursions (one path, from chords)")
 
 
 def _plain_options(args: argparse.Namespace) -> list[str]:
@@ -195,7 +195,7 @@ def _excursions(args: argparse.Namespace) -> bool | Literal["auto"]:
     """``--excursions`` for :func:`snap_odometry`: 'auto' only where nothing rules it out."""
     if args.excursions == "auto":
         return False if _plain_options(args) else "auto"
-    return bool(args.excursions == "on")
+    return str(args.excursions) == "on"
 
 
 def _ruled_out(match: PathMatch, args: argparse.Namespace) -> PathMatch:
@@ -204,8 +204,7 @@ def _ruled_out(match: PathMatch, args: argparse.Namespace) -> PathMatch:
     if args.excursions != "auto" or not given:
         return match
     reason = f"not tried: {', '.join(given)} given (the plain snap's options)"
-    check = ExcursionCheck(False, False, float("nan"), 0, reason)
-    return dataclasses.replace(match, excursion_check=check)
+    return dataclasses.replace(match, excursion_check=ExcursionCheck.not_tried(reason))
 
 
 def _print_snap(done: _SnapRun, units: str | None) -> None:

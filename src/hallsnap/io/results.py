@@ -212,14 +212,17 @@ def path_geojson(match: PathMatch) -> dict[str, Any]:
     """The path as a GeoJSON FeatureCollection (coordinates in metres, map frame).
 
     The path's LineString (``kind`` ``"path"``) leaves out the turnaround points passed
-    straight through (each in the middle of a straight piece), and jumps across an
-    excursion off the map; each excursion is a LineString of its own (``kind``
-    ``"excursion"``, with the ``t_start``, ``t_end``, ``from``, ``to`` and ``travel_m`` of
-    ``summary.json``'s ``excursions``), through its samples.  Its Points are the path's
+    straight through (each in the middle of a straight piece), but not where an excursion
+    leaves or lands, and jumps across an excursion off the map; each excursion is a
+    LineString of its own (``kind`` ``"excursion"``, with the ``t_start``, ``t_end``,
+    ``from``, ``to`` and ``travel_m`` of ``summary.json``'s ``excursions``), through its
+    samples.  Its Points are the path's
     :func:`~hallsnap.turnarounds.waypoints`, in the order first reached, with their
     places in the order (``order``): each intersection once (``kind`` ``"intersection"``,
     where the map has it), and each turn back between intersections (``"turnaround"``,
-    where the path turned, as :func:`~hallsnap.turnarounds.turnarounds` has it).
+    where the path turned, as :func:`~hallsnap.turnarounds.turnarounds` has it).  A path
+    that never leaves its first point, a turnaround point (a log all off the map from a
+    start between intersections), has no Point.
     """
     hmap, result, poses = match.hmap, match.result, match.path
     keep = _corners(hmap, result)  # a vertex per intersection reached
