@@ -41,15 +41,7 @@ from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath, place_samples
-from hallsnap.search import (
-    Method,
-    Metric,
-    Ranked,
-    SnapResult,
-    Start,
-    alternatives,
-    snap,
-)
+from hallsnap.search import Method, Metric, Ranked, SnapResult, Start, alternatives, snap
 from hallsnap.search.excursions import snap_excursions
 from hallsnap.search.joins import decide
 from hallsnap.segment import Segment, segment_turns
