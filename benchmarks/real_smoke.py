@@ -12,9 +12,9 @@ copes with their rates, clocks and formats).  Every log is run twice when it has
 CARMEN file, from the converted ``odometry.csv`` and from the raw log, each as
 ``hallsnap snap MAP LOG --start auto --no-plot`` in-process, and again from the map's first
 intersection (``--start NODE``, every heading); both try excursions (from the start the
-plain snap finds); the table gives the exit code, the time, the first line the command printed and what it
-says of excursions.  A log whose raw format hallsnap
-does not read (MRPT ``.rawlog``) must fail with exit code 2 and a one-line error.
+plain snap finds); the table gives the exit code, the time, the first line the command
+printed and what it says of excursions.  A log whose raw format hallsnap does not read
+(MRPT ``.rawlog``) must fail with exit code 2 and a one-line error.
 """
 
 from __future__ import annotations
