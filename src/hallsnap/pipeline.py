@@ -277,12 +277,13 @@ def snap_odometry(
             f"got {turnaround_spacing_m}"
         )
     mode = _excursion_mode(excursions)
+    spacing = turnaround_spacing_m or EXCURSION_SPACING_M  # of the points excursions land on
     away = functools.partial(
         _snap_with_excursions,
         hmap,
         odometry,
         method=method,
-        spacing_m=turnaround_spacing_m or EXCURSION_SPACING_M,
+        spacing_m=spacing,
         straight_tolerance_deg=straight_tolerance_deg,
         open_end=open_end,
     )
@@ -318,7 +319,6 @@ def snap_odometry(
         return plain
     if mode is True:  # with an unknown start: from the one the plain snap found
         return away((plain.result.start,))
-    spacing = turnaround_spacing_m or EXCURSION_SPACING_M
     n_points = hmap.count_with_turnaround_points(spacing_m=spacing)
     why_not = _why_not_away(method, metric, len(odometry), n_points, spacing)
     return _auto(plain, starts, away, why_not)

@@ -200,8 +200,7 @@ def _excursions(args: argparse.Namespace) -> bool | Literal["auto"]:
 
 def _ruled_out(match: PathMatch, args: argparse.Namespace) -> PathMatch:
     """``match`` saying why 'auto' did not try excursions, where options ruled it out."""
-    given = _plain_options(args)
-    if args.excursions != "auto" or not given:
+    if args.excursions != "auto" or not (given := _plain_options(args)):
         return match
     reason = f"not tried: {', '.join(given)} given (the plain snap's options)"
     return dataclasses.replace(match, excursion_check=ExcursionCheck.not_tried(reason))
