@@ -11,6 +11,7 @@ import pytest
 from conftest import TOY_MAPS, legs_odometry, toy_map
 from hallsnap import (
     HallwayMap,
+    Odometry,
     OdometryError,
     Segment,
     SnapError,
@@ -32,7 +33,7 @@ from hallsnap.search.joins import (
 from hallsnap.search.metrics import METRICS, Metric, gaussian_cost
 from hallsnap.search.start import Start
 from hallsnap.search.viterbi import viterbi
-from hallsnap.segment import segment_turns
+from hallsnap.segment import NEAR_THRESHOLD, segment_turns
 from hallsnap.simulate import random_walk, simulate_walk, walk_headings
 from test_viterbi import BACKENDS, grid, noisy_segments
 
@@ -220,9 +221,28 @@ def test_without_weak_cuts_is_the_segmentation_at_the_threshold() -> None:
             (s.i_start, s.i_end, s.turn_rad) for s in plain
         ]
         assert np.allclose([s.length_m for s in joined], [s.length_m for s in plain])
+        strong = np.array([s.t_start for s in plain[1:]])
         for s in both[1:]:
-            if s.weak:
-                assert abs(s.turn_rad) < threshold
+            if s.weak:  # a cut the threshold's segmentation has nowhere near
+                assert abs(s.turn_rad) < NEAR_THRESHOLD * threshold
+                assert strong.size == 0 or np.abs(strong - s.t_start).min() > 1.0
+
+
+def test_a_turn_the_window_reads_below_the_threshold_is_not_lost() -> None:
+    # at 0.2 m/s: a 0.77 rad turn, and 2 m (10 s) on another 0.06 rad; no window sees
+    # 0.785 rad, but the turn's settled rotation (over 3 m either side) is 0.79 rad
+    dt, v = 0.05, 0.2
+    legs = [(10.0, 0.0), (0.0, 0.77), (2.0, 0.0), (0.0, 0.06), (10.0, 0.0)]
+    dm, dr = [], []
+    for metres, rad in legs:
+        n = round(metres / (v * dt)) if metres else 10
+        dm.append(np.full(n, metres / n))
+        dr.append(np.full(n, rad / n))
+    odo = Odometry(np.arange(sum(map(len, dm))) * dt, np.concatenate(dm), np.concatenate(dr))
+    assert len(segment_turns(odo, min_turn_rad=0.785)) == 1
+    segs = segment_turns(odo, min_turn_rad=0.785, weak_turn_rad=0.628)
+    assert [(round(s.length_m, 1), s.weak) for s in segs] == [(10.0, False), (12.0, True)]
+    assert segs[1].turn_rad == pytest.approx(0.79, abs=0.01)
 
 
 def test_no_weak_cuts_at_or_above_the_threshold() -> None:

@@ -49,6 +49,8 @@ from hallsnap.turns import (
 
 __all__ = ["Segment", "segment_turns"]
 
+NEAR_THRESHOLD = 1.1  # weak turns rotate less than this times the threshold
+
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 
@@ -133,8 +135,11 @@ def segment_turns(
         ``min_turn_rad`` within ``window_s``; ``None`` turns it off.
     weak_turn_rad : float or None, keyword-only
         Also cut at the turns a segmentation with this lower threshold finds, where
-        they rotate less than ``min_turn_rad`` and lie at least ``min_length_m`` of
-        travel from every other cut; their segments are marked ``weak``.  A real turn
+        they rotate less than ``NEAR_THRESHOLD`` (1.1) times ``min_turn_rad`` and lie at
+        least ``min_length_m`` of travel from every other cut; their segments are marked
+        ``weak``.  (A turn's settled rotation depends on the turns next to it, so one
+        the threshold's segmentation drops as just too small can read just above the
+        threshold among the weak turns.)  A real turn
         misread by more than half its size falls below ``min_turn_rad`` (at the paper's
         noise, 0.8 rad, a 90-degree turn can read 44 degrees), and so would be missed;
         a weak cut that is no turn (a swerve, a heading error) is dropped again by the
@@ -238,13 +243,18 @@ def _with_weak_cuts(
     min_turn_rad: float,
     min_length_m: float,
 ) -> tuple[Segment, ...]:
-    """``strong``'s cuts and the weak turns of ``weak`` far enough from all of them."""
+    """``strong``'s cuts and the weak turns of ``weak`` far enough from all of them.
+
+    A turn of ``weak`` far from every cut of ``strong`` is one ``strong`` missed (its
+    window read below the threshold) or dropped as too small: up to ``NEAR_THRESHOLD``
+    times the threshold it is kept, even where its settled rotation here reaches it.
+    """
     distance = track.distance
     at = np.array([s.i_start for s in strong[1:]], dtype=np.int64)
     extra = [
         s
         for s, before in zip(weak[1:], weak[:-1], strict=True)
-        if abs(s.turn_rad) < min_turn_rad
+        if abs(s.turn_rad) < NEAR_THRESHOLD * min_turn_rad
         and (s.length_m < 0) == (before.length_m < 0)  # not where it backs up
         and (at.size == 0 or np.abs(distance[at] - distance[s.i_start]).min() >= min_length_m)
     ]
