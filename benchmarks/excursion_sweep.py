@@ -5,10 +5,11 @@ Run from the repository root::
     python benchmarks/excursion_sweep.py              # aces, intel, fr079
 
 For each setting of :func:`hallsnap.search.excursions.snap_excursions` (as is; the cost of
-an excursion, its cost per metre and its landing spread at half and 1.5 times; at most 4
-or 12 chords per excursion), ``snap_odometry(..., excursions=True, open_end=True)`` from
-the first ground-truth pose, and the share of ground-truth keyframes within 2 m (all / on
-corridors), as in ``benchmarks/real_logs.py``.  A markdown table goes to stdout.
+an excursion, its cost per metre, its landing spread and its bonus for coming back where
+it left at half and 1.5 times, and no such bonus; at most 4 or 12 chords per excursion),
+``snap_odometry(..., excursions=True, open_end=True)`` from the first ground-truth pose,
+and the share of ground-truth keyframes within 2 m (all / on corridors), as in
+``benchmarks/real_logs.py``.  A markdown table goes to stdout.
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ SETTINGS: list[tuple[str, dict[str, Any]]] = [
     ("landing sigma x1.5", {"landing_sigma_m": 1.125}),
     ("at most 4 chords", {"max_segments": 4}),
     ("at most 12 chords", {"max_segments": 12}),
+    ("same-door bonus x0.5", {"same_door_bonus": 0.5}),
+    ("same-door bonus x1.5", {"same_door_bonus": 1.5}),
+    ("no same-door bonus", {"same_door_bonus": 0.0}),
 ]
 
 

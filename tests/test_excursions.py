@@ -153,6 +153,8 @@ def test_excursion_samples_are_bent_to_land() -> None:
         ({"landing_sigma_m": 0.0}, "landing_sigma_m: expected a positive distance"),
         ({"max_segments": 0}, "max_segments: expected a whole number >= 1"),
         ({"max_segments": 2.5}, "max_segments: expected a whole number >= 1"),
+        ({"same_door_bonus": -0.5}, "same_door_bonus: expected a finite value >= 0"),
+        ({"same_door_bonus": np.inf}, "same_door_bonus: expected a finite value >= 0"),
     ],
 )
 def test_bad_tuning_is_refused(kwargs: dict[str, float], message: str) -> None:
@@ -311,13 +313,30 @@ def test_a_path_that_stops_mid_hallway_carries_its_stop_prior() -> None:
 
 
 def test_landing_elsewhere_is_no_turnaround() -> None:
-    # into a room at 8 m and out of it at 7 m, then on east to C and north
-    odo = legs_odometry((0.0, 8.0), (-Q, 4.0), (-Q, 1.0), (-Q, 4.0), (-Q, 13.0), (Q, 12.0))
+    # into a room at 8 m and out of it at 5 m (another door), then on east to C and north
+    odo = legs_odometry((0.0, 8.0), (-Q, 4.0), (-Q, 3.0), (-Q, 4.0), (-Q, 15.0), (Q, 12.0))
     run = snap_odometry(CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0), excursions=True)
     (away,) = [s for s in run.result.segments if s.off_map]
-    assert run.hmap.xy_m[away.nodes[-1]] == pytest.approx([7.0, 0.0])
+    assert run.hmap.xy_m[away.nodes[-1]] == pytest.approx([5.0, 0.0])
     assert turnarounds(run) == ()
     assert route_ids(run) == ["A", "C", "N"]
+
+
+def test_a_room_visit_comes_back_through_its_door() -> None:
+    # into a room at 8 m; its dead reckoning comes out 1 m west (drift in the room)
+    odo = legs_odometry((0.0, 8.0), (-Q, 4.0), (-Q, 1.0), (-Q, 4.0), (-Q, 12.0), (Q, 12.0))
+    args = (CORRIDOR, odo, start_at_node(CORRIDOR, "A", 0.0))
+    fine = CORRIDOR.with_turnaround_points(spacing_m=1.0)
+    door = snap_excursions(fine, segment_chords(odo), args[2])
+    (away,) = [s for s in door.segments if s.off_map]
+    assert away.nodes[0] == away.nodes[-1]
+    assert fine.xy_m[away.nodes[-1]] == pytest.approx([8.0, 0.0])
+    drifted = snap_excursions(fine, segment_chords(odo), args[2], same_door_bonus=0.0)
+    (away,) = [s for s in drifted.segments if s.off_map]
+    assert fine.xy_m[away.nodes[-1]] == pytest.approx([7.0, 0.0])
+    run = snap_odometry(*args, excursions=True)
+    assert route_ids(run) == ["A", "C", "N"]
+    assert [run.path.x[-1], run.path.y[-1]] == pytest.approx([20.0, 12.0], abs=0.3)
 
 
 def test_standing_still_in_a_room_stays_put() -> None:

@@ -5,12 +5,17 @@ to hallways, a room's segments derail the rest of the path.  :func:`snap_excursi
 adds a second kind of transition to the dynamic programme over arrival states of
 :mod:`~hallsnap.search.viterbi`: an *excursion* skips one to ``max_segments`` segments,
 moves the device by their dead reckoning (turned into the map by the heading it had when
-it left) and lands it on the nearest point of the map.  It costs
+it left) and lands it on the nearest point of the map, or back on the point it left from.
+It costs
 
     cost + cost_per_m * travel + 0.5 * (miss / (landing_sigma_m + landing_sigma_per_m * travel))**2
 
 where ``travel`` is the length of the skipped chords and ``miss`` the distance from where
-the dead reckoning ends to the point it lands on.  The device then leaves that point in
+the dead reckoning ends to the point it lands on; less ``same_door_bonus`` (1) for landing
+back where it left.  A room mostly has one door, so a visit to it comes back where it
+left the hallway, however far the dead reckoning has drifted in the room: in the ground
+truth of the real intel and fr079 logs, 21 of 24 and 11 of 14 room visits come back
+within 1 m of where they left.  The device then leaves that point in
 the direction its dead reckoning says, so the next segment's turn is measured from the
 heading it came out of the room with.  A straight run costs the gaussian
 :func:`chord_cost` of its length and turn.  As in the global search of
@@ -74,6 +79,7 @@ __all__ = [
     "LANDING_SIGMA_PER_M",
     "MAX_CELLS",
     "MAX_EXCURSION_SEGMENTS",
+    "SAME_DOOR_BONUS",
     "chord_cost",
     "snap_excursions",
 ]
@@ -82,6 +88,7 @@ EXCURSION_COST = 2.0  # -log prior of leaving the map at all
 EXCURSION_COST_PER_M = 0.6  # ... and per metre travelled off it
 LANDING_SIGMA_M = 0.75  # spread of where an excursion's dead reckoning ends (m) ...
 LANDING_SIGMA_PER_M = 0.05  # ... growing with its travel
+SAME_DOOR_BONUS = 1.0  # log-odds for landing back where it left (a room's one door)
 MAX_EXCURSION_SEGMENTS = 8  # segments one excursion may skip
 LENGTH_SIGMA_M = 1.0  # a run's length error: at least this spread (m) ...
 LENGTH_SIGMA = 0.15  # ... or this fraction of the segment
@@ -136,6 +143,7 @@ class _Tuning:
     sigma_m: float
     sigma_per_m: float
     span: int
+    door_bonus: float
 
 
 def snap_excursions(
@@ -149,6 +157,7 @@ def snap_excursions(
     landing_sigma_m: float = LANDING_SIGMA_M,
     landing_sigma_per_m: float = LANDING_SIGMA_PER_M,
     max_segments: int = MAX_EXCURSION_SEGMENTS,
+    same_door_bonus: float = SAME_DOOR_BONUS,
     open_end: bool = False,
 ) -> SnapResult:
     """The best path of runs and excursions for ``segments``, over every start given.
@@ -167,6 +176,9 @@ def snap_excursions(
         An excursion's cost (see the module docstring).
     max_segments : int, keyword-only
         Most segments one excursion may skip.
+    same_door_bonus : float, keyword-only
+        Taken off the cost of an excursion that lands back on the point it left from; 0
+        lands it where its dead reckoning says, as closely as any other point.
     open_end : bool, keyword-only
         The log may stop anywhere: no prior against ending at a turnaround point.
 
@@ -188,7 +200,9 @@ def snap_excursions(
         raise SnapError("segments: expected at least one segment, got none")
     if not starts:
         raise SnapError("starts: snapping with excursions needs a known start, got none")
-    tuning = _tuning(cost, cost_per_m, landing_sigma_m, landing_sigma_per_m, max_segments)
+    tuning = _tuning(
+        cost, cost_per_m, landing_sigma_m, landing_sigma_per_m, max_segments, same_door_bonus
+    )
     longest = max(abs(s.length_m) for s in segments)
     moves = hmap.moves(
         straight_tolerance_deg=straight_tolerance_deg, max_length_m=1.5 * longest + 5.0
@@ -203,8 +217,15 @@ def snap_excursions(
     return best
 
 
-def _tuning(cost: float, per_m: float, sigma: float, sigma_per_m: float, span: int) -> _Tuning:
-    named = (("cost", cost), ("cost_per_m", per_m), ("landing_sigma_per_m", sigma_per_m))
+def _tuning(
+    cost: float, per_m: float, sigma: float, sigma_per_m: float, span: int, door: float
+) -> _Tuning:
+    named = (
+        ("cost", cost),
+        ("cost_per_m", per_m),
+        ("landing_sigma_per_m", sigma_per_m),
+        ("same_door_bonus", door),
+    )
     for name, value in named:
         if not (np.isfinite(value) and value >= 0):
             raise SnapError(f"{name}: expected a finite value >= 0, got {value}")
@@ -212,7 +233,9 @@ def _tuning(cost: float, per_m: float, sigma: float, sigma_per_m: float, span: i
         raise SnapError(f"landing_sigma_m: expected a positive distance, got {sigma}")
     if int(span) != span or span < 1:
         raise SnapError(f"max_segments: expected a whole number >= 1, got {span}")
-    return _Tuning(float(cost), float(per_m), float(sigma), float(sigma_per_m), int(span))
+    return _Tuning(
+        float(cost), float(per_m), float(sigma), float(sigma_per_m), int(span), float(door)
+    )
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -372,7 +395,8 @@ class _Lattice:
         """Excursions over segments ``j..k`` from every live state of row ``j``.
 
         Where each lands, at what total cost, ``j``, the state it left, and the heading it
-        lands with.
+        lands with: first those to the point nearest where the dead reckoning ends, then
+        those back to the point they left from.
         """
         ns, prev = self.space.n_states, rows.cost[j]
         code = np.flatnonzero(prev <= prev.min() + PRUNE_MARGIN)
@@ -387,10 +411,15 @@ class _Lattice:
         c, s = np.cos(turn), np.sin(turn)
         end = self.hmap.xy_m[node] + np.column_stack([c * dx - s * dy, s * dx + c * dy])
         land, miss = self.nearest(end)
+        back = np.hypot(*(end - self.hmap.xy_m[node]).T)
         travel = self.travel[k + 1] - self.travel[j]
         sigma = tuning.sigma_m + tuning.sigma_per_m * travel
-        value = prev[code] + tuning.cost + tuning.cost_per_m * travel + 0.5 * (miss / sigma) ** 2
-        return land, value, np.full(code.size, j), code, turn + self.course[k]
+        value = prev[code] + tuning.cost + tuning.cost_per_m * travel
+        near = value + 0.5 * (miss / sigma) ** 2
+        door = value + 0.5 * (back / sigma) ** 2 - tuning.door_bonus
+        twice = np.r_[code, code]
+        heading = np.tile(turn + self.course[k], 2)
+        return np.r_[land, node], np.r_[near, door], np.full(twice.size, j), twice, heading
 
     def _trace(self, rows: _Rows, k: int, code: int) -> list[SnappedSegment]:
         """The pieces of the path that ends in state ``code`` of row ``k``, in order."""
