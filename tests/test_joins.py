@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -20,6 +21,8 @@ from hallsnap import (
     start_at_node,
 )
 from hallsnap.corridors import WEAK_TURN_FRACTION, turn_threshold_rad
+from hallsnap.geometry import wrap_angle
+from hallsnap.io import read_map
 from hallsnap.pipeline import route_alternatives
 from hallsnap.search import joins, longest_run_m
 from hallsnap.search.costs import assemble, join_costs
@@ -33,8 +36,9 @@ from hallsnap.search.joins import (
 from hallsnap.search.metrics import METRICS, Metric, gaussian_cost
 from hallsnap.search.start import Start
 from hallsnap.search.viterbi import viterbi
-from hallsnap.segment import NEAR_THRESHOLD, segment_turns
+from hallsnap.segment import WEAK_TURN_MAX_RAD, segment_turns
 from hallsnap.simulate import random_walk, simulate_walk, walk_headings
+from hallsnap.study import Level, trajectory
 from test_viterbi import BACKENDS, grid, noisy_segments
 
 Span = tuple[int, int]
@@ -224,7 +228,7 @@ def test_without_weak_cuts_is_the_segmentation_at_the_threshold() -> None:
         strong = np.array([s.t_start for s in plain[1:]])
         for s in both[1:]:
             if s.weak:  # a cut the threshold's segmentation has nowhere near
-                assert abs(s.turn_rad) < NEAR_THRESHOLD * threshold
+                assert abs(s.turn_rad) < WEAK_TURN_MAX_RAD
                 assert strong.size == 0 or np.abs(strong - s.t_start).min() > 1.0
 
 
@@ -243,6 +247,28 @@ def test_a_turn_the_window_reads_below_the_threshold_is_not_lost() -> None:
     segs = segment_turns(odo, min_turn_rad=0.785, weak_turn_rad=0.628)
     assert [(round(s.length_m, 1), s.weak) for s in segs] == [(10.0, False), (12.0, True)]
     assert segs[1].turn_rad == pytest.approx(0.79, abs=0.01)
+
+
+def test_a_turn_the_threshold_drops_as_just_too_small_is_kept() -> None:
+    # the study's grid8 walk 49 (seed 1, raw level): a 90-degree turn read 45 degrees, which
+    # the threshold's segmentation detects and drops as settling just below it, and which
+    # settles just above it among the weak turns: it was lost to both
+    with resources.as_file(resources.files("hallsnap") / "data" / "grid8.json") as path:
+        hmap = read_map(path)
+    child = np.random.SeedSequence(1).spawn(1)[0].spawn(50)[49]
+    rng = np.random.default_rng(child)
+    walk = random_walk(hmap, 20, rng=rng)
+    segs = trajectory(hmap, walk, 0.25, 0.8, rng, level=Level.RAW)
+    turns = np.abs(wrap_angle(np.diff(walk_headings(hmap, walk)))) > 1e-6
+    assert len(segs) == 1 + int(np.sum(turns))  # one per turn
+    assert any(s.weak and abs(s.turn_rad) >= turn_threshold_rad(hmap) for s in segs)
+
+
+def test_a_weak_cut_is_never_on_a_cut() -> None:
+    odo = legs_odometry((0.0, 10.0), (0.82, 10.0))
+    segs = segment_turns(odo, min_turn_rad=0.785, min_length_m=0.0, weak_turn_rad=0.6)
+    assert [s.weak for s in segs] == [False, False]
+    assert all(s.i_end > s.i_start for s in segs)
 
 
 def test_no_weak_cuts_at_or_above_the_threshold() -> None:

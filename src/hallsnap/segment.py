@@ -49,7 +49,7 @@ from hallsnap.turns import (
 
 __all__ = ["Segment", "segment_turns"]
 
-NEAR_THRESHOLD = 1.1  # weak turns rotate less than this times the threshold
+WEAK_TURN_MAX_RAD = np.radians(170.0)  # a weak turn rotates less: not a spin or U-turn
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -134,12 +134,15 @@ def segment_turns(
         A second, wider window that catches slow curving turns, which rotate less than
         ``min_turn_rad`` within ``window_s``; ``None`` turns it off.
     weak_turn_rad : float or None, keyword-only
-        Also cut at the turns a segmentation with this lower threshold finds, where
-        they rotate less than ``NEAR_THRESHOLD`` (1.1) times ``min_turn_rad`` and lie at
-        least ``min_length_m`` of travel from every other cut; their segments are marked
-        ``weak``.  (A turn's settled rotation depends on the turns next to it, so one
-        the threshold's segmentation drops as just too small can read just above the
-        threshold among the weak turns.)  A real turn
+        Also cut at the turns a segmentation with this lower threshold finds that lie
+        at least ``min_length_m`` of travel from every other cut; their segments are
+        marked ``weak``.  Their settled rotation may reach ``min_turn_rad``: a turn whose
+        windowed rotation stays below the threshold can settle above it, and a turn's
+        settled rotation depends on the turns next to it, so one the threshold's
+        segmentation drops as just too small can read just above it among the weak
+        turns.  Only one that reads as much as a U-turn (``WEAK_TURN_MAX_RAD``, 170
+        degrees: a spin or U-turn the threshold's segmentation dropped on purpose) is
+        left out.  A real turn
         misread by more than half its size falls below ``min_turn_rad`` (at the paper's
         noise, 0.8 rad, a 90-degree turn can read 44 degrees), and so would be missed;
         a weak cut that is no turn (a swerve, a heading error) is dropped again by the
@@ -246,17 +249,19 @@ def _with_weak_cuts(
     """``strong``'s cuts and the weak turns of ``weak`` far enough from all of them.
 
     A turn of ``weak`` far from every cut of ``strong`` is one ``strong`` missed (its
-    window read below the threshold) or dropped as too small: up to ``NEAR_THRESHOLD``
-    times the threshold it is kept, even where its settled rotation here reaches it.
+    window read below the threshold) or dropped as too small, even where its settled
+    rotation here reaches the threshold; but not a spin or U-turn (``WEAK_TURN_MAX_RAD``),
+    which ``strong`` drops on purpose.
     """
     distance = track.distance
     at = np.array([s.i_start for s in strong[1:]], dtype=np.int64)
     extra = [
         s
         for s, before in zip(weak[1:], weak[:-1], strict=True)
-        if abs(s.turn_rad) < NEAR_THRESHOLD * min_turn_rad
+        if abs(s.turn_rad) < WEAK_TURN_MAX_RAD
         and (s.length_m < 0) == (before.length_m < 0)  # not where it backs up
         and (at.size == 0 or np.abs(distance[at] - distance[s.i_start]).min() >= min_length_m)
+        and s.i_start not in at  # (with min_length_m 0, not on a cut either)
     ]
     if not extra:
         return strong
