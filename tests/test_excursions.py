@@ -155,6 +155,8 @@ def test_excursion_samples_are_bent_to_land() -> None:
         ({"max_segments": 2.5}, "max_segments: expected a whole number >= 1"),
         ({"same_door_bonus": -0.5}, "same_door_bonus: expected a finite value >= 0"),
         ({"same_door_bonus": np.inf}, "same_door_bonus: expected a finite value >= 0"),
+        ({"same_door_bonus": 2.0}, "same_door_bonus: expected less than the excursion's cost"),
+        ({"cost": 1.0, "same_door_bonus": 1.5}, "same_door_bonus: expected less than"),
     ],
 )
 def test_bad_tuning_is_refused(kwargs: dict[str, float], message: str) -> None:
@@ -337,6 +339,9 @@ def test_a_room_visit_comes_back_through_its_door() -> None:
     run = snap_odometry(*args, excursions=True)
     assert route_ids(run) == ["A", "C", "N"]
     assert [run.path.x[-1], run.path.y[-1]] == pytest.approx([20.0, 12.0], abs=0.3)
+    (away,) = [s for s in run.result.segments if s.off_map]
+    back = int(np.searchsorted(run.path.t, away.segment.t_end, side="right"))
+    assert [run.path.x[back], run.path.y[back]] == pytest.approx([8.0, 0.0], abs=0.05)
 
 
 def test_standing_still_in_a_room_stays_put() -> None:
@@ -439,12 +444,13 @@ def test_starts_a_whole_turn_apart_are_one_heading(monkeypatch: pytest.MonkeyPat
 
 
 HALL_40M = ([("A", 0, 0), ("B", 40, 0)], [("A", "B")])
+SAME_DOOR = {"back where it left": 0.3}  # placed back at its door: this far from the truth
 ROOMS = {
     # a room visit that comes back 2.5 m further on, between two 1 m points
     "between points": [(0.0, 10.0), (Q, 3.0), (-Q, 2.5), (-Q, 3.0), (Q, 10.0)],
     # ... 2.4 m on, then a 3.6 m run and a turn back: the run's own length counts
     "then back": [(0.0, 10.0), (Q, 3.0), (-Q, 2.4), (-Q, 3.0), (Q, 3.6), (2 * Q, 8.0)],
-    # ... back 0.3 m from where it left: an excursion of no length on the map
+    # ... back 0.3 m from where it left: through the same door, so back where it left
     "back where it left": [(0.0, 10.0), (Q, 3.0), (-Q, 0.3), (-Q, 3.0), (Q, 10.0)],
     "two rooms": [
         (0.0, 10.0),
@@ -472,10 +478,13 @@ def snap_rooms(
 
 @pytest.mark.parametrize("name", sorted(ROOMS))
 def test_landings_and_runs_are_placed_where_their_dead_reckoning_puts_them(name: str) -> None:
-    """Noise-free, the path is the truth, though the search's points are 1 m apart."""
+    """Noise-free, the path is the truth, though the search's points are 1 m apart.
+
+    But for a room left by the door it was entered by, 0.3 m off: it is put back there.
+    """
     run, x, y = snap_rooms(*HALL_40M, ROOMS[name])
     assert any(s.off_map for s in run.result.segments)
-    assert np.hypot(run.path.x - x, run.path.y - y).max() < 1e-6
+    assert np.hypot(run.path.x - x, run.path.y - y).max() < SAME_DOOR.get(name, 0.0) + 1e-6
     for u in turnarounds(run):  # as placed, at the time it turned back
         i = int(np.searchsorted(run.path.t, u.t_s))
         assert u.xy_m == pytest.approx((run.path.x[i], run.path.y[i]), abs=1e-6)
@@ -511,7 +520,7 @@ def test_an_intersection_a_run_passes_stays_where_the_map_has_it(bend_deg: float
 
 def _to_segment(p: Any, a: Any, b: Any) -> Any:
     d = b - a
-    t = np.clip(((p - a) @ d) / (d @ d), 0.0, 1.0)
+    t = np.clip(((p - a) @ d) / max(float(d @ d), 1e-12), 0.0, 1.0)  # a piece may be a point
     return np.hypot(*(p - (a + t[:, None] * d)).T)
 
 
@@ -527,7 +536,8 @@ def test_an_excursion_back_where_it_left_lands_at_its_last_sample() -> None:
     assert vt[landing] == run.path.t[excursion.segment.i_end - 1]
     i = excursion.segment.i_end - 1
     assert run.path.vertices_xy_m[landing] == pytest.approx((run.path.x[i], run.path.y[i]))
-    assert np.hypot(run.path.x - x, run.path.y - y).max() < 1e-6
+    assert run.path.vertices_xy_m[landing] == pytest.approx(run.path.vertices_xy_m[landing - 1])
+    assert np.hypot(run.path.x - x, run.path.y - y).max() == pytest.approx(0.2)  # its door
 
 
 def test_a_start_between_points_is_placed_where_it_is() -> None:
@@ -564,13 +574,14 @@ def test_the_geojson_line_keeps_where_excursions_leave_and_land(name: str) -> No
     # where the line says the device was at each sample's time
     inside = (t >= vt[0]) & (t <= vt[-1])
     at = np.column_stack([np.interp(t, vt, xy[:, 0]), np.interp(t, vt, xy[:, 1])])[inside]
-    placed = np.column_stack([run.path.x, run.path.y])[on][inside]
-    assert np.hypot(*(at - placed).T).max() < 0.2
+    placed = np.column_stack([run.path.x, run.path.y])[on]
+    assert np.hypot(*(at - placed[inside]).T).max() < 0.2
     for k in np.flatnonzero(np.diff(vt) > 0):  # each piece of the line is straight ...
         seen = (t >= vt[k]) & (t <= vt[k + 1])
         if seen.any():  # ... and on it, the samples of its time
-            gap = _to_segment(np.column_stack([x, y])[on][seen], xy[k], xy[k + 1])
+            gap = _to_segment(placed[seen], xy[k], xy[k + 1])
             assert gap.max() < 1e-3
+    assert np.hypot(run.path.x - x, run.path.y - y).max() < SAME_DOOR.get(name, 0.0) + 1e-6
 
 
 def test_geojson_turnaround_points_are_where_the_path_turned() -> None:

@@ -257,7 +257,8 @@ def _refined(
     """The path's vertices, with the turnaround points pieces end at refined (module notes).
 
     Each piece's end moves along its hallway, within half a spacing: an excursion's to
-    where its dead reckoning from the piece's (refined) start meets the hallway; a run's
+    where its dead reckoning from the piece's (refined) start meets the hallway, or with
+    its start where it came back where it left (through the same door); a run's
     by its start's shift along it plus its chord less the run.  A run's other vertices
     move in proportion to arc length between its ends and the intersections it passes,
     which stay put; so each moves along its own hallway.
@@ -269,6 +270,9 @@ def _refined(
         if i1 == i0:
             break  # the log ends off the map
         end = p.nodes[-1]
+        if p.off_map and end == p.nodes[0]:  # back through the door it left by
+            shift[i1] = shift[i0]
+            continue
         if p.off_map:
             c, s = np.cos(turn[k]), np.sin(turn[k])
             d = chord[k]

@@ -177,8 +177,9 @@ def snap_excursions(
     max_segments : int, keyword-only
         Most segments one excursion may skip.
     same_door_bonus : float, keyword-only
-        Taken off the cost of an excursion that lands back on the point it left from; 0
-        lands it where its dead reckoning says, as closely as any other point.
+        Taken off the cost of an excursion that lands back on the point it left from
+        (less than ``cost``, or 0, so that no excursion is free); 0 lands it where its
+        dead reckoning says, as closely as any other point.
     open_end : bool, keyword-only
         The log may stop anywhere: no prior against ending at a turnaround point.
 
@@ -229,6 +230,10 @@ def _tuning(
     for name, value in named:
         if not (np.isfinite(value) and value >= 0):
             raise SnapError(f"{name}: expected a finite value >= 0, got {value}")
+    if door > cost or (door == cost and door > 0):
+        raise SnapError(
+            f"same_door_bonus: expected less than the excursion's cost ({cost}), got {door}"
+        )
     if not (np.isfinite(sigma) and sigma > 0):
         raise SnapError(f"landing_sigma_m: expected a positive distance, got {sigma}")
     if int(span) != span or span < 1:
