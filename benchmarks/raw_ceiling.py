@@ -2,9 +2,10 @@
 
 At raw level (``hallsnap study --level raw``) a walk of 20 hallways is logged at 20 Hz and
 cut by the segmentation, so that a segment is a straight run of one hallway or more.  The
-study's ``ceiling`` column counts a walk as 0 whenever the sensor's own error pushes the
-true walk out of its noise bounds, and the searches beat it by 19-54 points: it is not a
-bound.  This script computes one that is, from the exact probability model of those walks:
+study's ``ceiling`` column is the success rate of picking uniformly among the walks within
+the noise bounds (a weak decoder), and counts a walk as 0 when the true walk falls outside
+them: it is not a bound, and the default search beats it by 19-55 points.  This script
+computes one from the exact probability model of those walks:
 
 - **walk** (:func:`hallsnap.simulate.random_walk`): a uniformly random hallway at every
   intersection but the one arrived by (a U-turn only at a dead end); the start and its
@@ -15,26 +16,26 @@ bound.  This script computes one that is, from the exact probability model of th
   for the sensor (``MOTION_SENSOR``);
 - **rotation**: a turn is logged ``eps ~ U(-beta, beta)`` off, a hallway driven straight
   on has no such error (:func:`hallsnap.simulate.simulate_walk`), both with the sensor's
-  own spread ``ROTATION_SENSOR_RAD`` (noise, wobble, gyro bias).
+  own spread ``ROTATION_SENSOR_RAD`` (noise, wobble, gyro bias); so every cut is a turn,
+  weak cuts included.
 
-Every weak cut is taken as a turn (going straight on cannot read as one under this
-model).  For the observed segments, the posterior probability of each walk from the known
-start is ``prior(walk) * prod_k p(segment k | its run and turn)``, summed (forward
-algorithm) and maximised (Viterbi) exactly by dynamic programming over arrival states and
-the number of hallways walked so far (the study's walks have 20).  Then:
+For the observed segments, the posterior probability of each walk from the known start is
+``prior(walk) * prod_k p(segment k | its run and turn)``, summed (forward algorithm) and
+maximised (Viterbi) exactly by dynamic programming over arrival states and the number of
+hallways walked so far (the study's walks have 20).  Then:
 
 - **Bayes ceiling** = the mean over walks of ``max_w P(w | segments)``: on average the most
-  probable walk is right with that probability, and no decoder is right more often;
-- **MAP decoder**: the success rate of returning that walk (an estimate of the same number);
-- **MAP, length unknown**: the most probable walk of any length (an estimate of what a
-  search that is not told the length can reach; hallsnap's searches are not).
+  probable walk is right with that probability, and no decoder that reads the segments'
+  lengths and turns is right more often;
+- **MAP decoder**: the success rate of returning that walk;
+- **MAP, length unknown**: the most probable walk of any length (hallsnap's searches are
+  not told the length; an empirical rate, not a bound).
 
-Approximations: the probability of the segmentation itself (every turn read at least the
-weak threshold, no straight run read as a turn) is left out, and the sensor spreads are
-estimates.  A walk whose segments no walk fits (two turns closer than the segmentation's
-merge length read as one, so that a segment is not a straight run) counts 0 in every
-column: no search that snaps a segment to one straight run can find it.  The script
-prints how many there were.
+The model conditions on a segmentation that cuts at every turn and nowhere else.  A walk
+cut otherwise (its segments are not one per turn: a 45-degree turn read below the weak
+threshold, a turn cut twice, a cut misplaced) counts 1 in the ceiling, so that it stays a
+bound, and is reported, with how many of them the default search still gets right.  The
+segmentation's own probability is left out, and the sensor spreads are estimates.
 
 Run from the repository root, with the study's walks (``hallsnap study MAP --alpha
 0.25:0.25:0.1 --beta 0.8:0.8:0.1 --iterations 300 --level raw --seed 1``: same seed, same
@@ -48,12 +49,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.special import ndtr
+from scipy.special import ndtr  # type: ignore[import-untyped]
 
 from hallsnap import HallwayMap, Segment, snap, start_at_node
 from hallsnap.geometry import wrap_angle
@@ -216,7 +217,9 @@ def _first(
     total = best.copy()
     np.maximum.at(best, (arrive[keep], cols[keep]), value[keep])
     np.logaddexp.at(total, (arrive[keep], cols[keep]), value[keep])
-    origin = {(int(a), int(c)): int(m) for a, c, m in zip(arrive, cols, first, strict=True)}
+    order = np.argsort(value[keep], kind="stable")  # the best first move last, so it stays
+    kept = zip(arrive[keep][order], cols[keep][order], first[keep][order], strict=True)
+    origin = {(int(a), int(c)): int(m) for a, c, m in kept}
     return Lattice(best, total, [], origin)
 
 
@@ -232,7 +235,8 @@ def _advance(
     """One more segment over every transition; False if no walk fits any more."""
     space = model.space
     rotation = rotation_log_density(wrap_angle(dr_rad - space.hr_rad), model.turns, beta)
-    step = motion[space.move] + rotation + model.log_prior
+    # every segment after the first starts at a cut, which going straight on cannot make
+    step = np.where(model.turns, motion[space.move] + rotation + model.log_prior, -np.inf)
     c_to = np.arange(counts)[None, :] + steps[space.move][:, None]  # (transitions, counts)
     best = lattice.best[space.src] + step[:, None]
     t_idx, c_idx = np.nonzero((c_to < counts) & np.isfinite(best))
@@ -259,6 +263,7 @@ def _walk(
     runs = []
     for keys, transition, before in reversed(lattice.pointers):
         at = int(np.searchsorted(keys, state * counts + count))
+        assert keys[at] == state * counts + count, "a state on the best path has no pointer"
         t = int(transition[at])
         runs.append(int(model.space.move[t]))
         state, count = int(model.space.src[t]), int(before[at])
@@ -267,6 +272,58 @@ def _walk(
     for m in reversed(runs):
         walk.extend(list(model.moves.nodes[m])[1:])
     return walk
+
+
+@dataclass
+class Tally:
+    """Per map: the ceiling's sum, and successes per decoder, over the walks."""
+
+    walks: int = 0
+    ceiling: float = 0.0
+    broken: int = 0  # walks whose segments the model cannot explain
+    broken_solved: int = 0  # ... of which the default search still gets right
+    solved_right: int = 0  # walks cut right that the default search gets right
+    hits: dict[str, int] = field(
+        default_factory=lambda: {"map": 0, "free": 0, "gaussian": 0, "relative": 0}
+    )
+
+    def row(self, name: str) -> str:
+        n, h = self.walks, self.hits
+        cells = [100 * self.ceiling / n] + [100 * h[k] / n for k in h]
+        return f"| {name} | " + " | ".join(f"{c:.1f} %" for c in cells) + " |"
+
+
+def tally(hmap: HallwayMap, args: argparse.Namespace) -> Tally:
+    """The study's walks on ``hmap``, each decoded exactly and snapped by the searches."""
+    model = RunModel.of(hmap, args.alpha)
+    out = Tally()
+    for child in np.random.SeedSequence(args.seed).spawn(1)[0].spawn(args.walks):
+        rng = np.random.default_rng(child)  # as the study's one cell draws them
+        walk = random_walk(hmap, WALK_LENGTH, rng=rng)
+        segs = trajectory(hmap, walk, args.alpha, args.beta, rng, level=Level.RAW)
+        headings = walk_headings(hmap, walk)
+        cuts = list(decide(segs))
+        p_best, best = decode(
+            model, cuts, walk[0], headings[0], args.beta, walk_length=WALK_LENGTH
+        )
+        _, free = decode(model, cuts, walk[0], headings[0], args.beta, walk_length=None)
+        starts = start_at_node(hmap, hmap.ids[walk[0]], float(headings[0]))
+        found = {
+            metric: list(snap(hmap, segs, starts, method="global", metric=metric).intersections)
+            for metric in ("gaussian", "relative")
+        }
+        true_turns = int(np.sum(np.abs(wrap_angle(np.diff(headings))) > 1e-6))
+        broken = len(cuts) != true_turns + 1 or np.isnan(p_best)
+        out.walks += 1
+        out.ceiling += 1.0 if broken else p_best  # a broken walk: any method may be right
+        out.broken += broken
+        out.broken_solved += broken and found["gaussian"] == walk
+        out.solved_right += not broken and found["gaussian"] == walk
+        out.hits["map"] += best == walk
+        out.hits["free"] += free == walk
+        for metric, path in found.items():
+            out.hits[metric] += path == walk
+    return out
 
 
 def main() -> int:
@@ -286,39 +343,15 @@ def main() -> int:
     for name in args.maps.split(","):
         tic = time.perf_counter()
         with resources.as_file(resources.files("hallsnap") / "data" / f"{name}.json") as p:
-            hmap = read_map(p)
-        model = RunModel.of(hmap, args.alpha)
-        cell = np.random.SeedSequence(args.seed).spawn(1)[0]  # the study's one cell
-        ceiling, outside = 0.0, 0
-        hits = {"map": 0, "free": 0, "gaussian": 0, "relative": 0}
-        for child in cell.spawn(args.walks):
-            rng = np.random.default_rng(child)
-            walk = random_walk(hmap, WALK_LENGTH, rng=rng)
-            segs = trajectory(hmap, walk, args.alpha, args.beta, rng, level=Level.RAW)
-            heading = float(walk_headings(hmap, walk)[0])
-            turns = list(decide(segs))
-            p_best, best = decode(
-                model, turns, walk[0], heading, args.beta, walk_length=WALK_LENGTH
-            )
-            _, free = decode(model, turns, walk[0], heading, args.beta, walk_length=None)
-            ceiling += 0.0 if np.isnan(p_best) else p_best
-            outside += bool(np.isnan(p_best))
-            hits["map"] += best == walk
-            hits["free"] += free == walk
-            starts = start_at_node(hmap, hmap.ids[walk[0]], heading)
-            for metric in ("gaussian", "relative"):
-                found = snap(hmap, segs, starts, method="global", metric=metric)
-                hits[metric] += list(found.intersections) == walk
-        n = args.walks
+            out = tally(read_map(p), args)
+        print(out.row(name), flush=True)
+        right = out.walks - out.broken
         print(
-            f"| {name} | {100 * ceiling / n:.1f} % | {100 * hits['map'] / n:.1f} % "
-            f"| {100 * hits['free'] / n:.1f} % | {100 * hits['gaussian'] / n:.1f} % "
-            f"| {100 * hits['relative'] / n:.1f} % |",
-            flush=True,
-        )
-        print(
-            f"{name}: {outside} of {n} walks outside the model (counted 0), "
-            f"{time.perf_counter() - tic:.1f} s",
+            f"{name}: {out.broken} of {out.walks} walks cut so that the model cannot explain "
+            f"them (counted 1 in the ceiling; the default search gets {out.broken_solved} "
+            f"right); on the {right} cut right, ceiling "
+            f"{100 * (out.ceiling - out.broken) / right:.1f} %, default search "
+            f"{100 * out.solved_right / right:.1f} %; {time.perf_counter() - tic:.1f} s",
             file=sys.stderr,
         )
     return 0
