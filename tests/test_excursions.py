@@ -155,8 +155,8 @@ def test_excursion_samples_are_bent_to_land() -> None:
         ({"max_segments": 2.5}, "max_segments: expected a whole number >= 1"),
         ({"same_door_bonus": -0.5}, "same_door_bonus: expected a finite value >= 0"),
         ({"same_door_bonus": np.inf}, "same_door_bonus: expected a finite value >= 0"),
-        ({"same_door_bonus": 2.0}, "same_door_bonus: expected less than the excursion's cost"),
-        ({"cost": 1.0, "same_door_bonus": 1.5}, "same_door_bonus: expected less than"),
+        ({"same_door_bonus": 2.5}, "same_door_bonus: expected at most the excursion's cost"),
+        ({"cost": 1.0, "same_door_bonus": 1.5}, "same_door_bonus: expected at most"),
     ],
 )
 def test_bad_tuning_is_refused(kwargs: dict[str, float], message: str) -> None:

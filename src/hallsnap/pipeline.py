@@ -186,7 +186,7 @@ def snap_odometry(
     (:mod:`hallsnap.search.joins`): a real turn misread by more than half its size is
     then not lost.  At the paper's noise, raw level of the robustness study (seed 1, 300
     walks), that takes the global search from 86.0 to 87.7 % on the office map, 81.0 to
-    87.3 % on an 8 x 8 grid and 79.3 to 88.0 % on the corridors map; on the real logs
+    88.7 % on an 8 x 8 grid and 79.3 to 89.0 % on the corridors map; on the real logs
     nothing changes
     (aces 100 %, intel 32 %, fr079 13 % within 2 m).  Greedy and beam search get the
     turns at ``min_turn_rad`` only.

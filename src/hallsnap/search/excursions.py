@@ -178,8 +178,9 @@ def snap_excursions(
         Most segments one excursion may skip.
     same_door_bonus : float, keyword-only
         Taken off the cost of an excursion that lands back on the point it left from
-        (less than ``cost``, or 0, so that no excursion is free); 0 lands it where its
-        dead reckoning says, as closely as any other point.
+        (at most ``cost``, so that leaving the map is never cheaper than a run of the
+        same length); 0 lands it where its dead reckoning says, as closely as any other
+        point.
     open_end : bool, keyword-only
         The log may stop anywhere: no prior against ending at a turnaround point.
 
@@ -230,9 +231,9 @@ def _tuning(
     for name, value in named:
         if not (np.isfinite(value) and value >= 0):
             raise SnapError(f"{name}: expected a finite value >= 0, got {value}")
-    if door > cost or (door == cost and door > 0):
+    if door > cost:
         raise SnapError(
-            f"same_door_bonus: expected less than the excursion's cost ({cost}), got {door}"
+            f"same_door_bonus: expected at most the excursion's cost ({cost}), got {door}"
         )
     if not (np.isfinite(sigma) and sigma > 0):
         raise SnapError(f"landing_sigma_m: expected a positive distance, got {sigma}")
