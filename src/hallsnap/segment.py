@@ -183,7 +183,7 @@ def segment_turns(
     if weak_turn_rad is None or weak_turn_rad >= min_turn_rad:
         return strong
     weak = _segments(odometry, track, weak_turn_rad, slow_window_s, **cut)
-    return _with_weak_cuts(strong, weak, track, min_turn_rad, min_length_m)
+    return _with_weak_cuts(strong, weak, track, min_length_m)
 
 
 def _segments(
@@ -243,7 +243,6 @@ def _with_weak_cuts(
     strong: tuple[Segment, ...],
     weak: tuple[Segment, ...],
     track: Track,
-    min_turn_rad: float,
     min_length_m: float,
 ) -> tuple[Segment, ...]:
     """``strong``'s cuts and the weak turns of ``weak`` far enough from all of them.
@@ -253,15 +252,15 @@ def _with_weak_cuts(
     rotation here reaches the threshold; but not a spin or U-turn (``WEAK_TURN_MAX_RAD``),
     which ``strong`` drops on purpose.
     """
-    distance = track.distance
     at = np.array([s.i_start for s in strong[1:]], dtype=np.int64)
+    where = np.array([s.i_start for s in weak[1:]], dtype=np.int64)
+    far = _far_from(track.distance, at, where, min_length_m)
     extra = [
         s
-        for s, before in zip(weak[1:], weak[:-1], strict=True)
-        if abs(s.turn_rad) < WEAK_TURN_MAX_RAD
+        for s, before, ok in zip(weak[1:], weak[:-1], far.tolist(), strict=True)
+        if ok
+        and abs(s.turn_rad) < WEAK_TURN_MAX_RAD
         and (s.length_m < 0) == (before.length_m < 0)  # not where it backs up
-        and (at.size == 0 or np.abs(distance[at] - distance[s.i_start]).min() >= min_length_m)
-        and s.i_start not in at  # (with min_length_m 0, not on a cut either)
     ]
     if not extra:
         return strong
@@ -279,6 +278,24 @@ def _with_weak_cuts(
             zip(turns, bounds[:-1].tolist(), bounds[1:].tolist(), strict=True)
         )
     )
+
+
+def _far_from(
+    distance: FloatArray, cuts: IntArray, where: IntArray, min_length_m: float
+) -> NDArray[np.bool_]:
+    """Which samples ``where`` lie ``min_length_m`` of travel or more from all ``cuts``.
+
+    ``cuts`` are in order, so the nearest of them is found by bisection; a sample on a
+    cut is never far from it, not even with ``min_length_m`` 0.
+    """
+    if cuts.size == 0:
+        return np.ones(where.size, dtype=bool)
+    at = distance[cuts]
+    here = distance[where]
+    k = np.searchsorted(at, here)
+    before = np.abs(here - at[np.maximum(k - 1, 0)])
+    after = np.abs(at[np.minimum(k, at.size - 1)] - here)
+    return np.asarray((np.minimum(before, after) >= min_length_m) & ~np.isin(where, cuts))
 
 
 def _with_reversals(
