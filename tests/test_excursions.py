@@ -484,7 +484,15 @@ def test_landings_and_runs_are_placed_where_their_dead_reckoning_puts_them(name:
     """
     run, x, y = snap_rooms(*HALL_40M, ROOMS[name])
     assert any(s.off_map for s in run.result.segments)
-    assert np.hypot(run.path.x - x, run.path.y - y).max() < SAME_DOOR.get(name, 0.0) + 1e-6
+    error = np.hypot(run.path.x - x, run.path.y - y)
+    if name not in SAME_DOOR:
+        assert error.max() < 1e-6
+        return
+    (away,) = [s for s in run.result.segments if s.off_map]
+    # exact until it goes in; the room bent to come out at the door; then that far off
+    assert error[: away.segment.i_start + 1].max() < 1e-6
+    assert error[away.segment.i_end :] == pytest.approx(SAME_DOOR[name])
+    assert error.max() < SAME_DOOR[name] + 1e-6
     for u in turnarounds(run):  # as placed, at the time it turned back
         i = int(np.searchsorted(run.path.t, u.t_s))
         assert u.xy_m == pytest.approx((run.path.x[i], run.path.y[i]), abs=1e-6)
@@ -556,6 +564,19 @@ def test_a_start_between_points_is_placed_where_it_is() -> None:
     first = run.result.segments[0].segment.i_end
     assert np.hypot(run.path.x - x, run.path.y - y)[:first].max() < 1e-6
     assert np.hypot(run.path.x - x, run.path.y - y).max() <= 0.3 + 1e-6
+
+
+def test_a_room_left_by_its_door_from_a_start_pose_comes_back_to_the_pose() -> None:
+    # from 3.3 m along (the search's point is at 3 m) straight into a room and back out
+    hmap = HallwayMap.from_records(*HALL_40M)
+    odo = legs_odometry((Q, 3.0), (2 * Q, 3.0), (Q, 10.0))
+    run = snap_odometry(
+        hmap, odo, start_at_pose(hmap, 3.3, 0.0, 0.0), excursions=True, open_end=True
+    )
+    (away,) = [s for s in run.result.segments if s.off_map]
+    assert away.nodes[0] == away.nodes[-1]
+    x, y, _ = odo.dead_reckon(3.3, 0.0, 0.0)
+    assert np.hypot(run.path.x - x, run.path.y - y).max() < 1e-6
 
 
 @pytest.mark.parametrize("name", sorted(ROOMS))

@@ -271,7 +271,7 @@ def _refined(
             break  # the log ends off the map
         end = p.nodes[-1]
         if p.off_map and end == p.nodes[0]:  # back through the door it left by
-            shift[i1] = shift[i0]
+            shift[i1] = vertices[i0] + shift[i0] - vertices[i1]  # (i0 may be a start pose)
             continue
         if p.off_map:
             c, s = np.cos(turn[k]), np.sin(turn[k])
