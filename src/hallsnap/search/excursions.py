@@ -178,9 +178,8 @@ def snap_excursions(
         Most segments one excursion may skip.
     same_door_bonus : float, keyword-only
         Taken off the cost of an excursion that lands back on the point it left from
-        (at most ``cost``, so that leaving the map is never cheaper than a run of the
-        same length); 0 lands it where its dead reckoning says, as closely as any other
-        point.
+        (at most ``cost``, so that such an excursion still costs at least its travel);
+        0 lands it where its dead reckoning says, as closely as any other point.
     open_end : bool, keyword-only
         The log may stop anywhere: no prior against ending at a turnaround point.
 
