@@ -13,7 +13,7 @@ from hallsnap import walk_odometry
 from hallsnap.cli import main
 from hallsnap.io import read_path_csv, write_map_json, write_odometry_csv
 
-OUTPUTS = ["path.csv", "path.geojson", "report.png", "summary.json"]
+OUTPUTS = ["path.csv", "path.geojson", "report.html", "report.png", "summary.json"]
 
 
 @pytest.fixture
@@ -223,11 +223,16 @@ def test_python_dash_m_runs(tmp_path: Path) -> None:
     assert done.stdout.startswith("hallsnap ")
 
 
-def test_without_matplotlib_the_rest_is_written(
+@pytest.mark.parametrize(
+    ("package", "picture"), [("matplotlib", "report.png"), ("plotly", "report.html")]
+)
+def test_without_a_plotting_package_the_rest_is_written(
     grid_files: tuple[Path, Path],
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
     monkeypatch: pytest.MonkeyPatch,
+    package: str,
+    picture: str,
 ) -> None:
     import importlib.util
 
@@ -235,12 +240,14 @@ def test_without_matplotlib_the_rest_is_written(
     monkeypatch.setattr(
         importlib.util,
         "find_spec",
-        lambda name, *a: None if name == "matplotlib" else real(name, *a),
+        lambda name, *a: None if name == package else real(name, *a),
     )
     out = tmp_path / "out"
     assert main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["path.csv", "path.geojson", "summary.json"]
-    assert "pip install 'hallsnap[plot]'" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == sorted(set(OUTPUTS) - {picture})
+    assert capsys.readouterr().err == (
+        f"warning: no {picture}: it needs {package}: pip install 'hallsnap[plot]'\n"
+    )
 
 
 def test_debug_also_goes_after_the_subcommand(grid_files: tuple[Path, Path]) -> None:

@@ -2,10 +2,11 @@
 
 :func:`write_snap` writes ``summary.json``, ``path.csv``, ``path.geojson`` and
 ``report.png`` (drawn in a background worker meanwhile); :func:`write_located` writes
-``readings.csv``, ``readings.geojson`` and, for a value column, ``values.png``.  Both write
+``readings.csv``, ``readings.geojson`` and, for a value column, ``values.png``;
+:func:`write_viewer` writes ``report.html`` (:mod:`hallsnap.viewer`).  They write
 into an :class:`~hallsnap.io.atomic.OutputSet`, which publishes every file at the end or,
 if anything fails, none.  Pictures need the ``plot`` extra; without it they are skipped
-with a warning on stderr.
+with a warning on stderr, and so is ``report.html`` without plotly.
 """
 
 from __future__ import annotations
@@ -49,9 +50,18 @@ __all__ = [
     "write_located",
     "write_noise",
     "write_snap",
+    "write_viewer",
 ]
 
-SNAP_FILES = ("summary.json", "path.csv", "path.geojson", "path.tum", "report.png", "noise.png")
+SNAP_FILES = (
+    "summary.json",
+    "path.csv",
+    "path.geojson",
+    "path.tum",
+    "report.png",
+    "report.html",
+    "noise.png",
+)
 LOCATE_FILES = ("readings.csv", "readings.geojson", "values.png")
 
 
@@ -74,8 +84,8 @@ def write_snap(
     plot: bool,
     calibrated: Calibrated | None = None,
     ranked: Sequence[Ranked] = (),
-) -> None:
-    """Stage the files of a snap; ``summary.json`` records which map was used.
+) -> dict[str, Any]:
+    """Stage the files of a snap; return ``summary.json``, which records the map used.
 
     ``hmap`` is the map to draw (the caller's, without turnaround points); ids come from
     the map snapped onto, ``match.hmap``, which ``ranked`` must have been found on too.
@@ -97,6 +107,35 @@ def write_snap(
         raise
     if report is not None:
         report.wait()
+    return summary
+
+
+def write_viewer(
+    files: OutputSet,
+    hmap: HallwayMap,
+    match: PathMatch,
+    summary: dict[str, Any],
+    found: LocatedReadings | None = None,
+    *,
+    units: str | None = None,
+) -> bool:
+    """Stage ``report.html``; False (and a warning) without plotly.
+
+    ``summary`` is the ``summary.json`` document :func:`write_snap` returned; ``found``
+    the readings :func:`write_located` placed, coloured first by their value column
+    (with ``units``).
+    """
+    if importlib.util.find_spec("plotly") is None:
+        _warn_missing("report.html", "plotly")
+        return False
+    from hallsnap.view_run import readings_view, run_view_of
+    from hallsnap.viewer import write_report_html
+
+    shown = None
+    if found is not None:
+        shown = readings_view(found.readings, found.located, value=found.value, units=units)
+    write_report_html(files.path("report.html"), run_view_of(hmap, match, summary, shown))
+    return True
 
 
 def write_located(
@@ -219,7 +258,9 @@ def _start_report(files: OutputSet, hmap: HallwayMap, match: PathMatch) -> backg
 def _have_matplotlib(what: str) -> bool:
     if importlib.util.find_spec("matplotlib") is not None:
         return True
-    print(
-        f"warning: no {what}: it needs matplotlib: pip install 'hallsnap[plot]'", file=sys.stderr
-    )
+    _warn_missing(what, "matplotlib")
     return False
+
+
+def _warn_missing(what: str, package: str) -> None:
+    print(f"warning: no {what}: it needs {package}: pip install 'hallsnap[plot]'", file=sys.stderr)

@@ -354,7 +354,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
     )
-    p.add_argument("--no-plot", action="store_true", help="do not draw report.png")
+    p.add_argument("--no-plot", action="store_true", help="do not draw report.png and report.html")
     p.add_argument(
         "--calibrate",
         action="store_true",

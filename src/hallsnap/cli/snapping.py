@@ -46,6 +46,7 @@ from hallsnap.outputs import (
     write_located,
     write_noise,
     write_snap,
+    write_viewer,
 )
 from hallsnap.pipeline import (
     ExcursionCheck,
@@ -148,7 +149,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             beam_width=max(20, 4 * args.alternatives, args.beam_width),
         )
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
-        write_snap(
+        summary = write_snap(
             files,
             hmap,
             match,
@@ -164,6 +165,8 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             found = write_located(
                 files, hmap, match.path, readings, value=args.value, units=args.units
             )
+        if not args.no_plot:
+            write_viewer(files, hmap, match, summary, found, units=args.units)
     return _SnapRun(hmap, match, calibrated, found, files)
 
 

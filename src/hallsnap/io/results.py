@@ -35,7 +35,14 @@ from hallsnap.pipeline import PathMatch
 from hallsnap.search import SnappedSegment, SnapResult
 from hallsnap.turnarounds import route_of, turnarounds
 
-__all__ = ["path_geojson", "read_path", "read_path_csv", "summary_dict", "write_path_csv"]
+__all__ = [
+    "path_columns",
+    "path_geojson",
+    "read_path",
+    "read_path_csv",
+    "summary_dict",
+    "write_path_csv",
+]
 
 
 def summary_dict(match: PathMatch) -> dict[str, Any]:
@@ -126,11 +133,19 @@ def _number(value: float) -> float | None:
     return None if np.isnan(value) else value
 
 
+def path_columns(poses: SnappedPath) -> dict[str, tuple[NDArray[np.float64], int]]:
+    """The columns of ``path.csv`` by name, each with the decimals it is written with.
+
+    The viewer (:mod:`hallsnap.viewer`) shows every column here beyond the pose.
+    """
+    return {"t": (poses.t, 6), "x": (poses.x, 4), "y": (poses.y, 4), "theta": (poses.theta, 6)}
+
+
 def write_path_csv(path: str | os.PathLike[str], poses: SnappedPath) -> None:
     """Write ``t,x,y,theta`` (microseconds, 0.1 mm, microradians)."""
-    columns = [(poses.t, 6), (poses.x, 4), (poses.y, 4), (poses.theta, 6)]
+    columns = path_columns(poses)
     with open_atomic(path) as f:
-        write_csv(f, ["t", "x", "y", "theta"], columns)
+        write_csv(f, list(columns), list(columns.values()))
 
 
 def read_path_csv(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], ...]:
