@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hallsnap import HallwayMap, Odometry
+from hallsnap import HallwayMap, Odometry, walk_odometry
 
 TOY_MAPS = {
     "corridor": ([("A", 0, 0), ("B", 20, 0)], [("A", "B")]),
@@ -67,3 +67,16 @@ def legs_odometry(*legs: tuple[float, float], rate_hz: float = 10.0) -> Odometry
         dr += [np.array([turn]), np.zeros(n)]
     m, r = np.concatenate(dm), np.concatenate(dr)
     return Odometry(np.arange(m.size) / rate_hz, m, r)
+
+
+def stretched_grid_walk() -> tuple[HallwayMap, Odometry]:
+    """A walk on the grid map whose motion on the first hallway reads 60 % long.
+
+    Snapped from ``00`` heading east, that segment's correction is a doubtful snap.
+    """
+    hmap = toy_map("grid")
+    walk = ["00", "01", "11", "12", "02", "01", "00", "10", "20", "21", "22", "12", "11"]
+    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(0))
+    x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
+    on = (np.abs(y) < 1e-6) & (x > 0.5) & (x < 9.5) & (odo.dm > 0)
+    return hmap, Odometry(odo.t, np.where(on, odo.dm * 1.6, odo.dm), odo.dr)

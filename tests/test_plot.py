@@ -6,7 +6,7 @@ import matplotlib as mpl
 import numpy as np
 import pytest
 
-from conftest import toy_map
+from conftest import stretched_grid_walk, toy_map
 
 mpl.use("Agg")
 
@@ -52,14 +52,7 @@ def test_long_trajectories_are_thinned() -> None:
 def test_doubtful_snaps_are_marked_in_the_report() -> None:
     import matplotlib.pyplot as plt
 
-    from hallsnap import Odometry
-
-    hmap = toy_map("grid")
-    walk = ["00", "01", "11", "12", "02", "01", "00", "10", "20", "21", "22", "12", "11"]
-    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(0))
-    x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
-    on = (np.abs(y) < 1e-6) & (x > 0.5) & (x < 9.5) & (odo.dm > 0)
-    bent = Odometry(odo.t, np.where(on, odo.dm * 1.6, odo.dm), odo.dr)
+    hmap, bent = stretched_grid_walk()
     run = snap_odometry(hmap, bent, start_at_node(hmap, "00", 0.0))
     ax = plot.plot_corrections(run)
     assert "doubtful snap" in [line.get_label() for line in ax.get_lines()]

@@ -6,8 +6,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from conftest import legs_odometry, toy_map
-from hallsnap import HallwayMap, Odometry, snap_odometry, start_at_node, walk_odometry
+from conftest import legs_odometry, stretched_grid_walk, toy_map
+from hallsnap import HallwayMap, snap_odometry, start_at_node, walk_odometry
 from hallsnap.io.results import summary_dict
 from hallsnap.view_run import RunView, run_view_of
 from hallsnap.viewer import SLIDER_STEPS, report_figure, segment_text, write_report_html
@@ -57,12 +57,7 @@ def test_the_slider_moves_the_device_through_the_whole_log() -> None:
 
 
 def test_doubtful_snaps_are_drawn_with_their_reason() -> None:
-    hmap = toy_map("grid")
-    walk = ["00", "01", "11", "12", "02", "01", "00", "10", "20", "21", "22", "12", "11"]
-    odo = walk_odometry(hmap, walk, rng=np.random.default_rng(0))
-    x, y, _ = odo.dead_reckon(0.0, 0.0, 0.0)
-    on = (np.abs(y) < 1e-6) & (x > 0.5) & (x < 9.5) & (odo.dm > 0)
-    bent = Odometry(odo.t, np.where(on, odo.dm * 1.6, odo.dm), odo.dr)
+    hmap, bent = stretched_grid_walk()
     match = snap_odometry(hmap, bent, start_at_node(hmap, "00", 0.0))
     summary = summary_dict(match)
     fig = report_figure(run_view_of(hmap, match, summary))

@@ -6,14 +6,14 @@
 :func:`write_viewer` writes ``report.html`` (:mod:`hallsnap.viewer`).  They write
 into an :class:`~hallsnap.io.atomic.OutputSet`, which publishes every file at the end or,
 if anything fails, none.  Pictures need the ``plot`` extra; without it they are skipped
-with a warning on stderr, and so is ``report.html`` without plotly.
+with a warning (logged), and so is ``report.html`` without plotly.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import json
-import sys
+import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +39,8 @@ from hallsnap.path import SnappedPath
 from hallsnap.pipeline import PathMatch, route_ids
 from hallsnap.search import Ranked
 from hallsnap.turnarounds import waypoints
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "LOCATE_FILES",
@@ -263,4 +265,4 @@ def _have_matplotlib(what: str) -> bool:
 
 
 def _warn_missing(what: str, package: str) -> None:
-    print(f"warning: no {what}: it needs {package}: pip install 'hallsnap[plot]'", file=sys.stderr)
+    logger.warning("no %s: it needs %s: pip install 'hallsnap[plot]'", what, package)

@@ -347,28 +347,18 @@ class _Scene:
     def _path_columns(self, go: Any) -> list[Any]:
         """The path coloured by each per-sample column beyond the pose (hidden at first)."""
         k = self.shown
-        traces = []
-        for j, name in enumerate(self.run.extra_columns()):
-            values = np.asarray(self.run.path[name], dtype=np.float64)[k]
-            traces.append(
-                go.Scatter(
-                    x=_f32(self.x[k]),
-                    y=_f32(self.y[k]),
-                    mode="markers",
-                    marker={
-                        "size": 5,
-                        "color": _f32(values),
-                        "colorscale": "Viridis",
-                        "colorbar": {"title": {"text": name}, "x": 1.12 + 0.1 * j, "len": 0.75},
-                        "showscale": True,
-                    },
-                    name=f"path coloured by {name}",
-                    visible="legendonly",
-                    customdata=_f32(values),
-                    hovertemplate=f"{name} %{{customdata:.4g}}<extra></extra>",
-                )
+        return [
+            _dots(
+                go,
+                (self.x[k], self.y[k]),
+                np.asarray(self.run.path[name], dtype=np.float64)[k],
+                name,
+                colours=("Viridis", 1.12 + 0.1 * j, 5),
+                name=f"path coloured by {name}",
+                visible="legendonly",
             )
-        return traces
+            for j, name in enumerate(self.run.extra_columns())
+        ]
 
     def _readings(self, go: Any) -> list[Any]:
         """One trace per numeric column of the readings; a menu shows one at a time."""
@@ -378,30 +368,19 @@ class _Scene:
         where = np.isfinite(readings.x) & np.isfinite(readings.y)
         k = np.flatnonzero(where)[:: max(1, -(-int(where.sum()) // MAX_READINGS))]
         first = _first_column(readings.columns, readings.value)
-        traces = []
-        for name, values in readings.columns.items():
-            label = f"{name} ({readings.units})" if readings.units and name == first else name
-            traces.append(
-                go.Scatter(
-                    x=_f32(readings.x[k]),
-                    y=_f32(readings.y[k]),
-                    mode="markers",
-                    marker={
-                        "size": 9,
-                        "color": _f32(values[k]),
-                        "colorscale": "RdYlBu_r",
-                        "colorbar": {"title": {"text": label}, "x": 1.02, "len": 0.75},
-                        "showscale": True,
-                        "line": {"width": 0},
-                    },
-                    name=f"readings: {name}",
-                    legendgroup="readings",
-                    visible=name == first,
-                    customdata=_f32(values[k]),
-                    hovertemplate=f"{label} %{{customdata:.4g}}<extra>reading</extra>",
-                )
+        return [
+            _dots(
+                go,
+                (readings.x[k], readings.y[k]),
+                values[k],
+                f"{name} ({readings.units})" if readings.units and name == first else name,
+                colours=("RdYlBu_r", 1.02, 9),
+                name=f"readings: {name}",
+                legendgroup="readings",
+                visible=name == first,
             )
-        return traces
+            for name, values in readings.columns.items()
+        ]
 
     def _alternatives(self, go: Any) -> list[Any]:
         """Each listed alternative path through its intersections (hidden at first)."""
@@ -674,6 +653,39 @@ def _number(value: Any) -> float:
 def _plain(value: float) -> float | None:
     """A float for JSON: ``None`` for NaN (a sample without a position)."""
     return None if not np.isfinite(value) else round(float(value), 4)
+
+
+def _dots(
+    go: Any,
+    xy: tuple[FloatArray, FloatArray],
+    values: FloatArray,
+    label: str,
+    *,
+    colours: tuple[str, float, float],
+    name: str,
+    visible: bool | str,
+    legendgroup: str | None = None,
+) -> Any:
+    """Dots at ``xy`` coloured by ``values``; ``colours``: scale, colour bar x, dot size."""
+    scale, bar_x, size = colours
+    return go.Scatter(
+        x=_f32(xy[0]),
+        y=_f32(xy[1]),
+        mode="markers",
+        marker={
+            "size": size,
+            "color": _f32(values),
+            "colorscale": scale,
+            "colorbar": {"title": {"text": label}, "x": bar_x, "len": 0.75},
+            "showscale": True,
+            "line": {"width": 0},
+        },
+        customdata=_f32(values),
+        hovertemplate=f"{label} %{{customdata:.4g}}<extra></extra>",
+        name=name,
+        visible=visible,
+        legendgroup=legendgroup,
+    )
 
 
 def _f32(values: NDArray[Any]) -> NDArray[np.float32]:

@@ -8,13 +8,15 @@ traceback only with ``--debug``.
 
 from __future__ import annotations
 
-import logging
+import argparse
 import sys
 from collections.abc import Sequence
 
+from hallsnap.cli.common import log_to_stderr
 from hallsnap.cli.parser import _parser
 from hallsnap.cli.snapping import _demo, _evaluate, _locate, _noise, _snap
 from hallsnap.cli.studies import _simulate, _study
+from hallsnap.cli.view import run_view
 from hallsnap.errors import HallsnapError
 from hallsnap.map_cli import run_map
 
@@ -28,11 +30,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     3: the demo did not find its known walk.
     """
     args = _parser().parse_args(argv)
-    logging.basicConfig(
-        level=logging.DEBUG if args.debug else logging.WARNING,
-        format="%(levelname)s: %(message)s",
-        stream=sys.stderr,
-    )
+    with log_to_stderr(debug=args.debug):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the parsed command: an error in the input is one line, exit code 2."""
     try:
         commands = {
             "snap": _snap,
@@ -43,6 +46,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "simulate": _simulate,
             "study": _study,
             "map": run_map,
+            "view": run_view,
         }
         return commands[args.command](args)
     except HallsnapError as err:

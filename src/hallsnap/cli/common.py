@@ -1,10 +1,18 @@
-"""What the commands share: argument types, the bundled maps, and small output helpers."""
+"""What the commands share: argument types, the bundled maps, and small output helpers.
+
+Every warning of the command line is one line on stderr, ``warning: ...``: the
+commands' own through :func:`warn`, the library's log records (``logging``, logger
+``hallsnap``) through the handler :func:`log_to_stderr` installs while a command runs.
+"""
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import logging
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
@@ -111,11 +119,40 @@ def _wrote(files: OutputSet) -> str:
     return f"wrote {', '.join(sorted(p.name for p in files.written))} in {files.folder}/"
 
 
+def warn(message: str) -> None:
+    """Say ``message`` on stderr as every warning of the command line is: ``warning: ...``."""
+    print(f"warning: {message}", file=sys.stderr)
+
+
+class _Formatter(logging.Formatter):
+    """A log record as :func:`warn` says it: ``warning: message`` (``debug: ...``, ...)."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return f"{record.levelname.lower()}: {record.getMessage()}"
+
+
+@contextmanager
+def log_to_stderr(*, debug: bool) -> Iterator[None]:
+    """While the block runs, hallsnap's log records go to stderr (debug ones with ``debug``).
+
+    The handler is on the ``hallsnap`` logger only and is removed afterwards, so that
+    ``main`` called from Python leaves the logging set-up as it found it.
+    """
+    log = logging.getLogger("hallsnap")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_Formatter())
+    level = log.level
+    log.setLevel(logging.DEBUG if debug else logging.WARNING)
+    log.addHandler(handler)
+    try:
+        yield
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(level)
+
+
 def _plots_available() -> bool:
     if importlib.util.find_spec("matplotlib") is not None:
         return True
-    print(
-        "warning: no evaluation.png: it needs matplotlib: pip install 'hallsnap[plot]'",
-        file=sys.stderr,
-    )
+    warn("no evaluation.png: it needs matplotlib: pip install 'hallsnap[plot]'")
     return False

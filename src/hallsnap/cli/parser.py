@@ -19,6 +19,7 @@ from hallsnap.cli.common import (
     _positive,
     _tolerance,
 )
+from hallsnap.cli.view import add_view_command
 from hallsnap.io.formats import OdometryFormat
 from hallsnap.map_cli import add_map_commands
 from hallsnap.search import (
@@ -145,6 +146,7 @@ def _parser() -> argparse.ArgumentParser:
     noise.add_argument(
         "run", type=Path, help="the output folder of hallsnap snap (or its summary.json)"
     )
+    add_view_command(sub, common)
     return parser
 
 
