@@ -484,8 +484,7 @@ def test_every_method_runs_from_the_command_line(
                 "0",
                 "--method",
                 method,
-                "--beam-width",
-                "3",
+                *(["--beam-width", "3"] if method == "beam" else []),  # else refused
                 "--no-plot",
                 "--out",
                 str(out),

@@ -1,6 +1,8 @@
 from __future__ import annotations
 
+import base64
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -15,12 +17,23 @@ from hallsnap.viewer import SLIDER_STEPS, report_figure, segment_text, write_rep
 pytest.importorskip("plotly")
 
 
-def _names(fig: Any) -> list[str]:
-    return [trace.name for trace in fig.data]
+def _names(fig: dict[str, Any]) -> list[str]:
+    return [trace["name"] for trace in fig["data"]]
 
 
-def _trace(fig: Any, name: str) -> Any:
-    return next(trace for trace in fig.data if trace.name == name)
+def _decoded(value: Any) -> Any:
+    """An array Plotly wrote as base64 (``{"dtype", "bdata", "shape"}``), as numpy."""
+    if not (isinstance(value, dict) and "bdata" in value):
+        return value
+    array = np.frombuffer(base64.b64decode(value["bdata"]), dtype=value["dtype"])
+    shape = [int(n) for n in str(value.get("shape", array.size)).split(",")]
+    return array.reshape(shape)
+
+
+def _trace(fig: dict[str, Any], name: str) -> Any:
+    """The trace called ``name``, its arrays decoded, its fields as attributes."""
+    trace = next(t for t in fig["data"] if t["name"] == name)
+    return SimpleNamespace(**{k: _decoded(v) for k, v in trace.items()})
 
 
 def _grid_view(**snap: Any) -> RunView:
@@ -47,10 +60,10 @@ def test_the_figure_has_the_map_both_tracks_the_segments_and_the_device() -> Non
 def test_the_slider_moves_the_device_through_the_whole_log() -> None:
     run = _grid_view()
     fig = report_figure(run)
-    assert len(fig.frames) == SLIDER_STEPS == len(fig.layout.sliders[0].steps)
+    assert len(fig["frames"]) == SLIDER_STEPS == len(fig["layout"]["sliders"][0]["steps"])
     device = _names(fig).index("device")
-    assert fig.frames[0].traces[0] == device
-    where = np.array([[f.data[0].x[0], f.data[0].y[0]] for f in fig.frames])
+    assert fig["frames"][0]["traces"][0] == device
+    where = np.array([[f["data"][0]["x"][0], f["data"][0]["y"][0]] for f in fig["frames"]])
     assert where[0] == pytest.approx([run.path["x"][0], run.path["y"][0]])
     assert where[-1] == pytest.approx([run.path["x"][-1], run.path["y"][-1]])
     assert len(np.unique(where, axis=0)) > SLIDER_STEPS // 4
@@ -118,7 +131,7 @@ def test_every_per_sample_column_beyond_the_pose_is_shown_along_the_path() -> No
     for name in ("p_on_map", "sigma_m"):
         trace = _trace(fig, f"path coloured by {name}")
         assert trace.visible == "legendonly"
-        assert trace.marker.colorbar.title.text == name
+        assert trace.marker["colorbar"]["title"]["text"] == name
         assert name in _trace(fig, "snapped path").hovertemplate
     data = np.asarray(_trace(fig, "snapped path").customdata)
     shown_t = data[:, 0]
@@ -144,7 +157,7 @@ def test_a_summary_of_another_search_still_shows_its_segment_fields() -> None:
     fig = report_figure(RunView(run.hmap, summary, run.path))
     assert "p_segment 0.9" in _trace(fig, "segments").text[0]
     assert "dead reckoning" not in _names(fig)
-    assert fig.layout.title.text == f"grid: {len(segments)} segments"
+    assert fig["layout"]["title"]["text"] == f"grid: {len(segments)} segments"
 
 
 def test_segment_text_lists_the_corrections_the_doubt_and_anything_else() -> None:
@@ -214,4 +227,7 @@ def test_two_million_samples_make_a_page_of_a_few_megabytes() -> None:
     fig = report_figure(run)
     assert len(_trace(fig, "snapped path").x) <= 24_100
     assert len(_trace(fig, "dead reckoning").x) <= 24_100
-    assert len(fig.to_html(include_plotlyjs=False)) < 3e6  # Plotly's script adds about 5 MB
+    import plotly.io
+
+    page = plotly.io.to_html(fig, include_plotlyjs=False, validate=False)
+    assert len(page) < 3e6  # Plotly's script adds about 5 MB

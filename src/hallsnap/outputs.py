@@ -86,8 +86,12 @@ def write_snap(
     plot: bool,
     calibrated: Calibrated | None = None,
     ranked: Sequence[Ranked] = (),
+    start_confidence: float | None = None,
 ) -> dict[str, Any]:
     """Stage the files of a snap; return ``summary.json``, which records the map used.
+
+    ``start_confidence``: for a start that was searched for, the share of the best paths
+    that start there (``start.confidence`` in ``summary.json``).
 
     ``hmap`` is the map to draw (the caller's, without turnaround points); ids come from
     the map snapped onto, ``match.hmap``, which ``ranked`` must have been found on too.
@@ -99,6 +103,8 @@ def write_snap(
             summary["calibration"] = calibration_dict(calibrated)
         if ranked:
             summary["alternatives"] = [alternative_dict(match.hmap, r) for r in ranked]
+        if start_confidence is not None:
+            summary["start"]["confidence"] = start_confidence
         files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
         write_path_csv(files.path("path.csv"), match.path)
         geo = path_geojson(match)

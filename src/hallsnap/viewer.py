@@ -62,9 +62,12 @@ IntArray = NDArray[np.int64]
 
 def write_report_html(path: str | os.PathLike[str], run: RunView) -> None:
     """Write the viewer of ``run`` to ``path``: one HTML file, Plotly's script inlined."""
-    figure = report_figure(run)
-    figure.write_html(
+    import plotly.io
+
+    plotly.io.write_html(
+        report_figure(run),
         os.fspath(path),
+        validate=False,
         include_plotlyjs=True,
         full_html=True,
         auto_play=False,
@@ -74,8 +77,12 @@ def write_report_html(path: str | os.PathLike[str], run: RunView) -> None:
     )
 
 
-def report_figure(run: RunView) -> Any:
-    """The viewer as a ``plotly.graph_objects.Figure``."""
+def report_figure(run: RunView) -> dict[str, Any]:
+    """The viewer as a Plotly figure: a dict of ``data``, ``layout`` and ``frames``.
+
+    The traces and the layout are checked by Plotly's figure objects; the slider's
+    frames, two hundred copies of three one-point traces, are added as they are.
+    """
     go, make_subplots = _plotly()
     fig = make_subplots(rows=2, cols=1, row_heights=[0.8, 0.2], vertical_spacing=0.06)
     scene = _Scene(run)
@@ -88,14 +95,15 @@ def report_figure(run: RunView) -> Any:
         fig.add_trace(trace, row=row, col=1)
     for k, trace in enumerate(fig.data):
         trace.uid = f"trace-{k}"  # the same page for the same run (Plotly's are random)
-    fig.frames = scene.frames(go, range(first, len(fig.data)))
     readings = [i for i, trace in enumerate(fig.data) if trace.legendgroup == "readings"]
     fig.update_layout(**scene.layout(readings), template="plotly_white")
     fig.update_yaxes(scaleanchor="x", scaleratio=1, title_text="y (m)", row=1, col=1)
     fig.update_xaxes(title_text="x (m)", row=1, col=1)
     fig.update_xaxes(title_text="t (s)", row=2, col=1)
     fig.update_yaxes(title_text="correction (%, deg)", row=2, col=1)
-    return fig
+    document: dict[str, Any] = fig.to_plotly_json()
+    document["frames"] = scene.frames(range(first, len(fig.data)))
+    return document
 
 
 def _plotly() -> tuple[Any, Any]:
@@ -492,14 +500,14 @@ class _Scene:
         values = values[np.isfinite(values)]
         return float(values.min()), float(values.max())
 
-    def frames(self, go: Any, indices: Sequence[int]) -> list[Any]:
+    def frames(self, indices: Sequence[int]) -> list[dict[str, Any]]:
         """One frame per slider step, moving the traces ``indices`` (the device's)."""
         return [
-            go.Frame(
-                name=str(step),
-                data=[go.Scatter(**data) for data, _ in self._device(step)],
-                traces=list(indices),
-            )
+            {
+                "name": str(step),
+                "data": [{"type": "scatter", **data} for data, _ in self._device(step)],
+                "traces": list(indices),
+            }
             for step in range(self.steps.size)
         ]
 

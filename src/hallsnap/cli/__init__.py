@@ -12,6 +12,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from hallsnap.cli.applies import settle
 from hallsnap.cli.common import log_to_stderr
 from hallsnap.cli.parser import _parser
 from hallsnap.cli.snapping import _demo, _evaluate, _locate, _noise, _snap
@@ -37,6 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _run(args: argparse.Namespace) -> int:
     """Run the parsed command: an error in the input is one line, exit code 2."""
     try:
+        settle(args)
         commands = {
             "snap": _snap,
             "locate": _locate,

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from hallsnap import __version__
+from hallsnap.cli.applies import BEAM_WIDTH, WINDOW_S
 from hallsnap.cli.common import (
     BUNDLED,
     NOISE_OPTIONS,
@@ -19,6 +20,7 @@ from hallsnap.cli.common import (
     _positive,
     _tolerance,
 )
+from hallsnap.cli.options import Parser, add_old_spelling
 from hallsnap.cli.view import add_view_command
 from hallsnap.io.formats import OdometryFormat
 from hallsnap.map_cli import add_map_commands
@@ -28,18 +30,15 @@ from hallsnap.search import (
 )
 from hallsnap.study import Level
 
-BEAM_WIDTH = 5  # --beam-width's default
-WINDOW_S = 1.5  # --window's default
+__all__ = ["BEAM_WIDTH", "WINDOW_S"]
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="hallsnap", description="Snap odometry onto a map of straight hallways."
-    )
+    parser = Parser(prog="hallsnap", description="Snap odometry onto a map of straight hallways.")
     parser.add_argument("--version", action="version", version=f"hallsnap {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
     # --debug is also accepted after the subcommand
-    common = argparse.ArgumentParser(add_help=False)
+    common = Parser(add_help=False)
     common.add_argument(
         "--debug",
         action="store_true",
@@ -73,13 +72,15 @@ def _parser() -> argparse.ArgumentParser:
         "--start-pose",
         metavar="X,Y,DEG",
         type=_pose,
-        help="start pose on a hallway (metres, degrees)",
+        help="start pose on a hallway: metres, metres, degrees counter-clockwise from +x "
+        "(negative numbers are fine: -0.3,-0.1,-90)",
     )
     snap.add_argument(
         "--heading",
         metavar="DEG",
         type=_degrees,
-        help="heading at --start (default: try every hallway, keep the best)",
+        help="heading at --start, degrees counter-clockwise from +x (default: try every "
+        "hallway, keep the best)",
     )
     _add_snap_options(snap)
     snap.add_argument(
@@ -88,7 +89,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="CSV",
         help="also locate these timestamped readings (see hallsnap locate)",
     )
-    _add_readings_options(snap)
+    _add_readings_options(snap, time_default=None)
     _add_out(snap, "hallsnap-out")
     locate = sub.add_parser(
         "locate", parents=[common], help="put timestamped readings on a snapped path"
@@ -103,7 +104,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="MAP",
         help="the hallway map (default: the one in summary.json beside PATH)",
     )
-    _add_readings_options(locate)
+    _add_readings_options(locate, time_default="t")
     _add_out(locate, "hallsnap-out")
     demo = sub.add_parser(
         "demo", parents=[common], help="run the whole job on the bundled office floor"
@@ -125,7 +126,7 @@ def _parser() -> argparse.ArgumentParser:
         type=_positive,
         default=2.0,
         metavar="M",
-        help="the error that counts as a hit (default 2 m)",
+        help="the error that counts as a hit, metres (default 2)",
     )
     ev.add_argument(
         "--odometry",
@@ -133,8 +134,17 @@ def _parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="also evaluate plain dead reckoning of this log from the same start",
     )
-    _add_format_options(ev, "odometry-")
+    _add_format_options(ev, "the --odometry file's")
+    add_old_spelling(
+        ev,
+        "--odometry-format",
+        "--format",
+        dest="format",
+        choices=[f.value for f in OdometryFormat],
+    )
+    add_old_spelling(ev, "--odometry-topic", "--topic", dest="topic")
     ev.add_argument(
+        "-o",
         "--out",
         type=Path,
         metavar="DIR",
@@ -164,28 +174,42 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         metavar="N",
         help="hallways in the walk (default 20)",
     )
-    sim.add_argument("--seed", type=_count, default=0, metavar="S")
+    sim.add_argument(
+        "--seed", type=_count, default=0, metavar="S", help="random seed, 0 or more (default 0)"
+    )
     sim.add_argument("--start", metavar="NODE", help="first intersection (default: random)")
     sim.add_argument("--u-turns", action="store_true", help="allow U-turns off dead ends")
-    sim.add_argument("--rate", type=_positive, default=20.0, metavar="HZ")
+    sim.add_argument(
+        "--rate",
+        type=_positive,
+        default=20.0,
+        metavar="HZ",
+        help="odometry samples per second (default 20)",
+    )
     sim.add_argument(
         "--alpha",
         type=_non_negative,
         default=0.0,
         metavar="A",
-        help="the paper's motion noise: each hallway's length x (1 +- A)",
+        help="the paper's motion noise: each hallway's length x (1 +- A), a fraction (default 0)",
     )
     sim.add_argument(
         "--beta",
         type=_non_negative,
         default=0.0,
         metavar="B",
-        help="the paper's rotation noise: each turn +- B rad",
+        help="the paper's rotation noise: each turn +- B, radians (default 0)",
     )
     for name, default, text in NOISE_OPTIONS:
         # scales > 0; a bias either way; spreads and probabilities >= 0
         kind = _positive if "scale" in name else _number if "bias" in name else _non_negative
-        sim.add_argument(f"--{name}", type=kind, default=default, metavar="X", help=text)
+        sim.add_argument(
+            f"--{name}",
+            type=kind,
+            default=default,
+            metavar="X",
+            help=f"{text} (default {default:g})",
+        )
     _add_out(sim, "hallsnap-sim")
     study = sub.add_parser(
         "study",
@@ -197,15 +221,21 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         "--alpha",
         default="0:0.5:0.1",
         metavar="START:STOP:STEP",
-        help="motion noise values (default 0:0.5:0.1)",
+        help="motion noise values, fractions (default 0:0.5:0.1)",
     )
     study.add_argument(
         "--beta",
         default="0:1:0.2",
         metavar="START:STOP:STEP",
-        help="rotation noise values, rad (default 0:1:0.2)",
+        help="rotation noise values, radians (default 0:1:0.2)",
     )
-    study.add_argument("--iterations", type=_at_least_one, default=100, metavar="N")
+    study.add_argument(
+        "--iterations",
+        type=_at_least_one,
+        default=100,
+        metavar="N",
+        help="random walks per noise cell (default 100)",
+    )
     study.add_argument(
         "--methods",
         default="greedy,beam,global",
@@ -213,32 +243,48 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         help="search methods to compare, each optionally with its metric: "
         "greedy,beam,global:gaussian (a method alone uses the paper's "
         "relative metric; global:relative:strong snaps without weak cuts, as the paper "
-        "cuts)",
+        "cuts; default greedy,beam,global)",
     )
-    study.add_argument("--level", choices=[lv.value for lv in Level], default=Level.SEGMENTS.value)
-    study.add_argument("--walk-length", type=_at_least_one, default=20, metavar="N")
-    study.add_argument("--seed", type=_count, default=0, metavar="S")
+    study.add_argument(
+        "--level",
+        choices=[lv.value for lv in Level],
+        default=Level.SEGMENTS.value,
+        help="segments: the paper's model, one segment per hallway; raw: 20 Hz logs cut by "
+        "the segmentation (default segments)",
+    )
+    study.add_argument(
+        "--walk-length",
+        type=_at_least_one,
+        default=20,
+        metavar="N",
+        help="hallways in each walk (default 20)",
+    )
+    study.add_argument(
+        "--seed", type=_count, default=0, metavar="S", help="random seed, 0 or more (default 0)"
+    )
     study.add_argument(
         "--workers", type=_count, default=0, metavar="N", help="processes (default: every core)"
     )
     _add_out(study, "hallsnap-study")
 
 
-def _add_format_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
+def _add_format_options(p: argparse.ArgumentParser, whose: str = "the odometry file's") -> None:
     p.add_argument(
-        f"--{prefix}format",
+        "--format",
         choices=[f.value for f in OdometryFormat],
-        help="the odometry file's format (default: told by name and content)",
+        help=f"{whose} format (default: told by name and content)",
     )
     p.add_argument(
-        f"--{prefix}topic",
+        "--topic",
         metavar="TOPIC",
-        help="the nav_msgs/Odometry topic of a ROS bag (default: its only one)",
+        help=f"the nav_msgs/Odometry topic of {whose.removeprefix('the ')} ROS bag "
+        "(default: its only one)",
     )
 
 
 def _add_out(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument(
+        "-o",
         "--out",
         type=Path,
         default=Path(default),
@@ -247,17 +293,23 @@ def _add_out(p: argparse.ArgumentParser, default: str) -> None:
     )
 
 
-def _add_readings_options(p: argparse.ArgumentParser) -> None:
+def _add_readings_options(p: argparse.ArgumentParser, *, time_default: str | None) -> None:
+    """``--time-column``, ``--value``, ``--units``; ``time_default`` None: unset (see applies)."""
     p.add_argument(
         "--time-column",
-        default="t",
+        default=time_default,
         metavar="NAME",
         help="the readings' time column, seconds on the odometry clock (default t)",
     )
     p.add_argument(
-        "--value", metavar="COLUMN", help="draw this column along the hallways (values.png)"
+        "--value",
+        metavar="COLUMN",
+        help="draw this column along the hallways (values.png; default: none) and colour "
+        "the readings of report.html by it first",
     )
-    p.add_argument("--units", metavar="TEXT", help="units of --value, for the colour bar")
+    p.add_argument(
+        "--units", metavar="TEXT", help="units of --value, for the colour bar (default: none)"
+    )
 
 
 def _add_snap_options(p: argparse.ArgumentParser) -> None:
@@ -266,66 +318,69 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         choices=[m.value for m in Method],
         default=Method.GLOBAL.value,
         help="greedy: the paper's search; beam: keep --beam-width guesses; "
-        "global: the best total cost over all walks (default)",
+        "global: the best total cost over all walks (default global)",
     )
     p.add_argument(
         "--beam-width",
         type=_at_least_one,
-        default=BEAM_WIDTH,
+        default=None,
         metavar="K",
-        help="partial paths kept by --method beam (default 5)",
+        help=f"partial paths kept by --method beam, and by the search for --alternatives "
+        f"(default {BEAM_WIDTH}; for --alternatives at least 20 and 4 N)",
     )
     p.add_argument(
         "--alternatives",
         type=_count,
-        default=0,
+        default=None,
         metavar="N",
-        help="also list the N best distinct paths with a confidence in summary.json",
+        help="also list the N best distinct paths with a confidence, printed and in "
+        "summary.json (default 0: none)",
     )
     p.add_argument(
         "--metric",
         choices=[m.value for m in MetricName],
         default=None,
-        help="relative: the paper's similarity (default for greedy); gaussian: "
-        "squared errors, the default for beam and global; distance",
+        help="relative: the paper's similarity; gaussian: squared errors; distance: the "
+        "sampled distance (default: relative for greedy, gaussian for beam and global)",
     )
     p.add_argument(
         "--straight-tolerance",
         type=_tolerance,
         default=10.0,
         metavar="DEG",
-        help="largest bend passed straight through (default 10)",
+        help="largest bend passed straight through, degrees (default 10)",
     )
     p.add_argument(
         "--window",
         type=_positive,
-        default=WINDOW_S,
+        default=None,
         metavar="S",
-        help="turn detection window in seconds (default 1.5)",
+        help=f"turn detection window, seconds (default {WINDOW_S:g})",
     )
     p.add_argument(
         "--min-turn",
         type=_positive,
         default=None,
         metavar="DEG",
-        help="rotation that counts as a turn (default: half the smallest turn between "
-        "corridors, 23-46)",
+        help="rotation that counts as a turn, degrees (default: half the smallest turn "
+        "between corridors, 23-46)",
     )
     p.add_argument(
         "--min-length",
         type=_positive,
         default=None,
         metavar="M",
-        help="turns closer than this merge into one (default: 30%% of the shortest stretch "
-        "of corridor between two corridor meetings, 1-6)",
+        help="turns closer than this merge into one, metres (default: 30%% of the shortest "
+        "stretch of corridor between two corridor meetings, 1-6)",
     )
     p.add_argument(
         "--turnarounds",
         type=_non_negative,
-        default=0.0,
+        default=None,
         metavar="M",
         help="let the device turn back in the middle of a hallway, at points this far "
-        "apart, e.g. 2 (default 0: only at intersections; not with --method greedy)",
+        "apart, metres, e.g. 2 (default 0: only at intersections; not with --method "
+        "greedy; with --excursions, default 1)",
     )
     rooms = p.add_mutually_exclusive_group()
     rooms.add_argument(
@@ -344,7 +399,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         "--heading, from the start the plain snap found); not tried with --method greedy "
         "or beam, --alternatives, --calibrate, --metric, --min-turn, --min-length, "
         "--window or --beam-width, on logs of over 200,000 samples or maps of over 5,000 "
-        "points with their turnaround points (5 km of hallway at 1 m)",
+        "points with their turnaround points (5 km of hallway at 1 m). Default: neither",
     )
     rooms.add_argument(
         "--no-excursions",
@@ -354,12 +409,15 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
         help="snap onto the map only: do not try excursions",
     )
     p.add_argument(
-        "--open-end", action="store_true", help="the log may stop in the middle of a hallway"
+        "--open-end",
+        action="store_true",
+        help="the log may stop in the middle of a hallway (default: it ends at an "
+        "intersection or pays a prior for stopping short)",
     )
     p.add_argument("--no-plot", action="store_true", help="do not draw report.png and report.html")
     p.add_argument(
         "--calibrate",
         action="store_true",
         help="estimate the odometry's motion scale, turn scales and heading drift, "
-        "correct them and snap again until they settle",
+        "correct them and snap again until they settle (default: off)",
     )

@@ -16,6 +16,7 @@ from typing import Literal
 import numpy as np
 
 from hallsnap.calibrate import Calibrated, Estimate, calibrate
+from hallsnap.cli.applies import PLAIN, given_needing, settle
 from hallsnap.cli.common import (
     AUTO,
     DEMO_MISMATCH,
@@ -23,7 +24,13 @@ from hallsnap.cli.common import (
     _plots_available,
     _wrote,
 )
-from hallsnap.cli.parser import BEAM_WIDTH, WINDOW_S, _parser
+from hallsnap.cli.parser import _parser
+from hallsnap.cli.ranking import (
+    describe_alternatives,
+    describe_start,
+    ranked_paths,
+    start_confidence,
+)
 from hallsnap.curvature import describe_rate
 from hallsnap.errors import HallsnapError
 from hallsnap.evaluate import evaluate
@@ -51,11 +58,11 @@ from hallsnap.outputs import (
 from hallsnap.pipeline import (
     ExcursionCheck,
     PathMatch,
-    route_alternatives,
     route_ids,
     snap_odometry,
 )
 from hallsnap.search import (
+    Ranked,
     Start,
     start_at_node,
     start_at_pose,
@@ -117,7 +124,7 @@ def _run(
 
 def _snap(args: argparse.Namespace) -> int:
     done = _snap_and_write(args)
-    _print_snap(done, args.units)
+    _print_snap(done, args.units, alternatives=bool(args.alternatives))
     return 0
 
 
@@ -128,26 +135,17 @@ class _SnapRun:
     calibrated: Calibrated | None
     found: LocatedReadings | None
     files: OutputSet
+    ranked: list[Ranked]
+    start_found: bool  # --start auto
 
 
 def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
-    if args.excursions == "on":
-        _check_excursion_options(args)
     hmap = _load_map(args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
-    ranked = []
-    if args.alternatives:
-        ranked = route_alternatives(
-            match,
-            starts,
-            args.alternatives,
-            straight_tolerance_deg=args.straight_tolerance,
-            open_end=args.open_end,
-            beam_width=max(20, 4 * args.alternatives, args.beam_width),
-        )
+    ranked = ranked_paths(match, starts, args)
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
         summary = write_snap(
             files,
@@ -156,7 +154,8 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             args.map,
             plot=not args.no_plot,
             calibrated=calibrated,
-            ranked=ranked,
+            ranked=ranked if args.alternatives else (),
+            start_confidence=start_confidence(match, ranked) if starts is None else None,
         )
         if "tum" in args.save_as:
             write_path_tum(files.path("path.tum"), match.path)
@@ -167,31 +166,12 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             )
         if not args.no_plot:
             write_viewer(files, hmap, match, summary, found, units=args.units)
-    return _SnapRun(hmap, match, calibrated, found, files)
-
-
-def _check_excursion_options(args: argparse.Namespace) -> None:
-    """Refuse the options that ``--excursions`` has no use for, rather than ignore them.
-
-    It cuts the log into chords (no turn window or thresholds) and snaps them by its own
-    global search and cost, to one path.
-    """
-    if given := _plain_options(args):
-        raise HallsnapError(f"{given[0]}: not with --excursions (one path, from chords)")
+    return _SnapRun(hmap, match, calibrated, found, files, ranked, starts is None)
 
 
 def _plain_options(args: argparse.Namespace) -> list[str]:
     """The options given that only the plain snap (without excursions) has a use for."""
-    given = {
-        "--alternatives": bool(args.alternatives),
-        "--calibrate": bool(getattr(args, "calibrate", False)),
-        "--metric": args.metric is not None,
-        "--min-turn": args.min_turn is not None,
-        "--min-length": args.min_length is not None,
-        "--window": args.window != WINDOW_S,
-        "--beam-width": args.beam_width != BEAM_WIDTH,
-    }
-    return [option for option, used in given.items() if used]
+    return given_needing(args, PLAIN)
 
 
 def _excursions(args: argparse.Namespace) -> bool | Literal["auto"]:
@@ -209,8 +189,12 @@ def _ruled_out(match: PathMatch, args: argparse.Namespace) -> PathMatch:
     return dataclasses.replace(match, excursion_check=ExcursionCheck.not_tried(reason))
 
 
-def _print_snap(done: _SnapRun, units: str | None) -> None:
+def _print_snap(done: _SnapRun, units: str | None, *, alternatives: bool) -> None:
     print(_describe(done.hmap, done.match))
+    if done.start_found:
+        print(describe_start(done.match, done.ranked))
+    if alternatives and done.ranked:
+        print(describe_alternatives(done.match, done.ranked))
     print(_describe_noise(noise_of(done.match.result)))
     if done.calibrated is not None:
         print(_describe_calibration(done.calibrated))
@@ -228,9 +212,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         )
     }
     if args.odometry is not None:
-        odometry = read_odometry(
-            args.odometry, format=args.odometry_format, topic=args.odometry_topic
-        )
+        odometry = read_odometry(args.odometry, format=args.format, topic=args.topic)
         x0, y0, heading = _start_pose(args.path, path)
         x, y, _ = odometry.dead_reckon(x0, y0, heading)
         found["dead reckoning"] = evaluate(
@@ -442,8 +424,9 @@ def _demo(args: argparse.Namespace) -> int:
             str(args.out),
         ]
         snap_args = _parser().parse_args(argv)
+        settle(snap_args)
         done = _snap_and_write(snap_args)
-    _print_snap(done, "degC")
+    _print_snap(done, "degC", alternatives=False)
     hmap, match, found = done.hmap, done.match, done.found
     if found is not None and found.values is not None:
         pieces, means = hallway_profile(hmap, found.located, found.values)

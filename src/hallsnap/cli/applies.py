@@ -1,0 +1,130 @@
+"""Which options have a use in which mode: one table, so that none is silently ignored.
+
+Each option of :data:`TABLE` is parsed with the default ``None`` (unset), so that an
+option given is told from one left out even when given its default value.  Before a
+command runs, :func:`settle` refuses every option given where it has no use, in one
+line that says what it needs, then fills in the defaults.  The search's options
+come and go with the search: an option's entry here is its whole rule.
+
+An entry's ``needs`` is a list of alternatives that must all hold, in order (the first
+that fails is the one the message names); each is met by any one of its needs
+(:class:`Need`): ``--beam-width`` needs the plain snap (not ``--excursions``), and
+``--method beam`` or ``--alternatives N``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from hallsnap.errors import HallsnapError
+
+__all__ = ["TABLE", "Need", "Use", "given_needing", "settle"]
+
+BEAM_WIDTH = 5  # --beam-width's default: the paper's "set of 5 unique guesses"
+WINDOW_S = 1.5  # --window's default: the paper's 30 frames at 20 Hz
+
+
+@dataclass(frozen=True, slots=True)
+class Need:
+    """A condition an option needs: what it is called, and how it reads now when it fails.
+
+    ``now`` is the words for the arguments as given (``--method greedy``), for the
+    message.
+    """
+
+    text: str
+    holds: Callable[[argparse.Namespace], bool]
+    now: Callable[[argparse.Namespace], str]
+
+
+@dataclass(frozen=True, slots=True)
+class Use:
+    """An option's attribute, its default, and what it needs to have a use."""
+
+    dest: str
+    default: object
+    needs: tuple[tuple[Need, ...], ...] = ()
+
+
+def _method(name: str) -> Need:
+    return Need(f"--method {name}", lambda a: a.method == name, lambda a: f"--method {a.method}")
+
+
+def _given(option: str, dest: str, metavar: str) -> Need:
+    return Need(
+        f"{option} {metavar}".strip(), lambda a: _set(a, dest), lambda a: f"without {option}"
+    )
+
+
+def _set(args: argparse.Namespace, dest: str) -> bool:
+    value = getattr(args, dest, None)
+    return value is not None and value is not False
+
+
+PLAIN = Need(
+    "the plain snap (not --excursions)",
+    lambda a: a.excursions != "on",
+    lambda a: "--excursions",
+)
+BEAM, GLOBAL = _method("beam"), _method("global")
+ALTERNATIVES = _given("--alternatives", "alternatives", "N")
+READINGS = _given("--readings", "readings", "CSV")
+VALUE = _given("--value", "value", "COLUMN")
+ODOMETRY = _given("--odometry", "odometry", "FILE")
+
+TABLE: dict[str, dict[str, Use]] = {
+    "snap": {
+        "--beam-width": Use("beam_width", BEAM_WIDTH, ((PLAIN,), (BEAM, ALTERNATIVES))),
+        "--turnarounds": Use("turnarounds", 0.0, ((BEAM, GLOBAL),)),
+        "--alternatives": Use("alternatives", 0, ((PLAIN,),)),
+        "--calibrate": Use("calibrate", False, ((PLAIN,),)),
+        "--metric": Use("metric", None, ((PLAIN,),)),
+        "--window": Use("window", WINDOW_S, ((PLAIN,),)),
+        "--min-turn": Use("min_turn", None, ((PLAIN,),)),
+        "--min-length": Use("min_length", None, ((PLAIN,),)),
+        "--time-column": Use("time_column", "t", ((READINGS,),)),
+        "--value": Use("value", None, ((READINGS,),)),
+        "--units": Use("units", None, ((VALUE,),)),
+    },
+    "evaluate": {
+        "--format": Use("format", None, ((ODOMETRY,),)),
+        "--topic": Use("topic", None, ((ODOMETRY,),)),
+    },
+}
+
+
+def settle(args: argparse.Namespace) -> None:
+    """Refuse the options of ``args.command`` given where they have no use; fill defaults.
+
+    ``args.given_options`` is set to the options of the table that were given.
+
+    Raises
+    ------
+    HallsnapError
+        The first option given without a use: ``--turnarounds: not with --method
+        greedy; it needs --method beam or --method global``.
+    """
+    table = TABLE.get(args.command, {})
+    given = tuple(option for option, use in table.items() if _set(args, use.dest))
+    for option in given:
+        for alternatives in table[option].needs:
+            if not any(need.holds(args) for need in alternatives):
+                now = ", ".join(dict.fromkeys(need.now(args) for need in alternatives))
+                needed = " or ".join(need.text for need in alternatives)
+                raise HallsnapError(f"{option}: not with {now}; it needs {needed}")
+    for use in table.values():
+        if getattr(args, use.dest, None) is None:
+            setattr(args, use.dest, use.default)
+    args.given_options = given
+
+
+def given_needing(args: argparse.Namespace, need: Need) -> list[str]:
+    """The options given (see :func:`settle`) that need ``need`` among their conditions."""
+    table = TABLE.get(args.command, {})
+    return [
+        option
+        for option in getattr(args, "given_options", ())
+        if any(need in alternatives for alternatives in table[option].needs)
+    ]
