@@ -68,8 +68,12 @@ def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         "build", parents=[common], help="join marked points by the hallways a floor plan allows"
     )
     plan = build.add_mutually_exclusive_group(required=True)
-    plan.add_argument("--grid", type=Path, help="ROS map_server YAML (occupancy grid)")
-    plan.add_argument("--walls", type=Path, help="walls as GeoJSON lines and polygons")
+    plan.add_argument(
+        "--grid", type=Path, help="ROS map_server YAML (occupancy grid); this or --walls"
+    )
+    plan.add_argument(
+        "--walls", type=Path, help="walls as GeoJSON lines and polygons; this or --grid"
+    )
     build.add_argument("--points", type=Path, required=True, help="points: CSV id,x,y or GeoJSON")
     build.add_argument("-o", "--out", type=Path, required=True, help="map JSON to write")
     _add_tuning(build, build_map, _BUILD)
@@ -81,7 +85,9 @@ def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     _add_tuning(propose, propose_points, _PROPOSE)
     show = msub.add_parser("show", parents=[common], help="draw a map (over its floor plan)")
     show.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
-    show.add_argument("--grid", type=Path, help="ROS map_server YAML to draw underneath")
+    show.add_argument(
+        "--grid", type=Path, help="ROS map_server YAML to draw underneath (default: none)"
+    )
     show.add_argument("-o", "--out", type=Path, required=True, help="PNG to write")
     check = msub.add_parser("check", parents=[common], help="list a map's likely mistakes")
     check.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")

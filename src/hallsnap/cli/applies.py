@@ -28,15 +28,15 @@ WINDOW_S = 1.5  # --window's default: the paper's 30 frames at 20 Hz
 
 @dataclass(frozen=True, slots=True)
 class Need:
-    """A condition an option needs: what it is called, and how it reads now when it fails.
+    """A condition an option needs: what it is called, and what stands in its way.
 
-    ``now`` is the words for the arguments as given (``--method greedy``), for the
-    message.
+    ``now`` gives the option in the way as given (``--method greedy``), for the message;
+    None where the condition is an option left out (``--value``).
     """
 
     text: str
     holds: Callable[[argparse.Namespace], bool]
-    now: Callable[[argparse.Namespace], str]
+    now: Callable[[argparse.Namespace], str | None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,9 +53,7 @@ def _method(name: str) -> Need:
 
 
 def _given(option: str, dest: str, metavar: str) -> Need:
-    return Need(
-        f"{option} {metavar}".strip(), lambda a: _set(a, dest), lambda a: f"without {option}"
-    )
+    return Need(f"{option} {metavar}", lambda a: _set(a, dest), lambda a: None)
 
 
 def _set(args: argparse.Namespace, dest: str) -> bool:
@@ -104,20 +102,27 @@ def settle(args: argparse.Namespace) -> None:
     ------
     HallsnapError
         The first option given without a use: ``--turnarounds: not with --method
-        greedy; it needs --method beam or --method global``.
+        greedy; it needs --method beam or --method global``, ``--units: it needs
+        --value COLUMN``.
     """
     table = TABLE.get(args.command, {})
     given = tuple(option for option, use in table.items() if _set(args, use.dest))
     for option in given:
         for alternatives in table[option].needs:
             if not any(need.holds(args) for need in alternatives):
-                now = ", ".join(dict.fromkeys(need.now(args) for need in alternatives))
-                needed = " or ".join(need.text for need in alternatives)
-                raise HallsnapError(f"{option}: not with {now}; it needs {needed}")
+                raise HallsnapError(_refusal(option, alternatives, args))
     for use in table.values():
         if getattr(args, use.dest, None) is None:
             setattr(args, use.dest, use.default)
     args.given_options = given
+
+
+def _refusal(option: str, alternatives: tuple[Need, ...], args: argparse.Namespace) -> str:
+    """``--option: not with <what is in the way>; it needs <one of the needs>``."""
+    now = [text for need in alternatives if (text := need.now(args)) is not None]
+    needed = " or ".join(need.text for need in alternatives)
+    in_the_way = f"not with {', '.join(dict.fromkeys(now))}; " if now else ""
+    return f"{option}: {in_the_way}it needs {needed}"
 
 
 def given_needing(args: argparse.Namespace, need: Need) -> list[str]:

@@ -32,11 +32,11 @@ NOISE_OPTIONS = (
     ("motion-scale", 1.0, "logged motion per true metre"),
     ("turn-scale-left", 1.0, "logged rotation per true radian, left turns"),
     ("turn-scale-right", 1.0, "logged rotation per true radian, right turns"),
-    ("gyro-bias", 0.0, "rotation added every second, rad/s"),
+    ("gyro-bias", 0.0, "rotation added every second, radians per second"),
     ("motion-noise", 0.0, "per-sample motion noise, a fraction"),
-    ("rotation-noise", 0.0, "per-sample rotation noise, rad"),
-    ("wobble", 0.0, "amplitude of a slow heading sway, rad"),
-    ("stop-probability", 0.0, "chance of a 5 s stop halfway along each hallway"),
+    ("rotation-noise", 0.0, "per-sample rotation noise, radians"),
+    ("wobble", 0.0, "amplitude of a slow heading sway, radians"),
+    ("stop-probability", 0.0, "chance of a 5 s stop halfway along each hallway, a fraction"),
 )
 
 

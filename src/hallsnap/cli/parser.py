@@ -59,21 +59,21 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         choices=["tum"],
         default=[],
-        help="also write the path as TUM (path.tum, for evo_ape tum ...)",
+        help="also write the path as TUM (path.tum, for evo_ape tum ...; default: not)",
     )
     where = snap.add_mutually_exclusive_group(required=True)
     where.add_argument(
         "--start",
         metavar="NODE",
         help="start intersection id, or auto: search every intersection and "
-        "heading (global localisation)",
+        "heading (global localisation); this or --start-pose",
     )
     where.add_argument(
         "--start-pose",
         metavar="X,Y,DEG",
         type=_pose,
         help="start pose on a hallway: metres, metres, degrees counter-clockwise from +x "
-        "(negative numbers are fine: -0.3,-0.1,-90)",
+        "(negative numbers are fine: -0.3,-0.1,-90); this or --start",
     )
     snap.add_argument(
         "--heading",
@@ -87,7 +87,7 @@ def _parser() -> argparse.ArgumentParser:
         "--readings",
         type=Path,
         metavar="CSV",
-        help="also locate these timestamped readings (see hallsnap locate)",
+        help="also locate these timestamped readings (see hallsnap locate; default: none)",
     )
     _add_readings_options(snap, time_default=None)
     _add_out(snap, "hallsnap-out")
@@ -132,7 +132,7 @@ def _parser() -> argparse.ArgumentParser:
         "--odometry",
         type=Path,
         metavar="FILE",
-        help="also evaluate plain dead reckoning of this log from the same start",
+        help="also evaluate plain dead reckoning of this log from the same start (default: not)",
     )
     _add_format_options(ev, "the --odometry file's")
     add_old_spelling(
