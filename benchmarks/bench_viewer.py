@@ -5,8 +5,9 @@ cached by it), snapped with ``hallsnap.snap_odometry``; then ``report.html`` is 
 the snap as ``hallsnap snap`` makes it (``run_view_of`` + ``write_report_html``), 3
 times.  Printed: the best and median time, the file's size and how much of it is
 Plotly's own script, and the points each line of the page is drawn with.  Also the
-confidence of the start ``--start auto`` finds on the demo log, over 5 and over 20
-paths (``hallsnap.cli.ranking.START_PATHS``).
+confidence of the start ``--start auto`` finds on the demo log and the real ACES log
+(``../shared/data/real/aces``), over 5 and over 20 paths
+(``hallsnap.cli.ranking.START_PATHS``).
 
 Run from the repository root::
 
@@ -16,6 +17,7 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
+import base64
 import io
 import statistics
 import time
@@ -57,7 +59,7 @@ def viewer_figures(samples: int, repeat: int) -> None:
     script = len(plotly.offline.get_plotlyjs())
     size = out.stat().st_size
     fig = report_figure(run_view_of(hmap, match, summary))
-    drawn = {t["name"]: len(t["x"]) for t in fig["data"] if len(t.get("x", ())) > 100}
+    drawn = {t["name"]: _points(t["x"]) for t in fig["data"] if _points(t.get("x", [])) > 100}
     print(f"{len(odo):,} samples, {len(summary['segments']):,} segments")
     print(f"report.html: best {min(times):.2f} s, median {statistics.median(times):.2f} s")
     print(f"size {size / 1e6:.2f} MB, of which Plotly's script {script / 1e6:.2f} MB")
@@ -65,14 +67,22 @@ def viewer_figures(samples: int, repeat: int) -> None:
         print(f"  {name}: {n:,} points")
 
 
-def start_confidence(paths: int) -> str:
-    data = resources.files("hallsnap") / "data"
-    with resources.as_file(data) as folder:
-        argv = ["snap", str(folder / "office.json"), str(folder / "demo_odometry.csv")]
-        argv += ["--start", "auto", "--alternatives", str(paths), "--no-plot"]
-        buffer = io.StringIO()
-        with redirect_stdout(buffer):
-            cli_main([*argv, "--out", str(WORK / f"auto{paths}")])
+def _points(values: object) -> int:
+    """How many values a trace's array holds (Plotly writes numpy arrays as base64)."""
+    if isinstance(values, dict):
+        return len(base64.b64decode(values["bdata"])) // np.dtype(values["dtype"]).itemsize
+    return len(values)  # type: ignore[arg-type]
+
+
+ROOT = Path(__file__).resolve().parent.parent
+ACES = (ROOT / "examples/aces/map.json", ROOT.parent / "shared/data/real/aces/aces.clf.bz2")
+
+
+def start_confidence(map_file: Path, log: Path, paths: int) -> str:
+    argv = ["snap", str(map_file), str(log), "--start", "auto", "--alternatives", str(paths)]
+    buffer = io.StringIO()
+    with redirect_stdout(buffer):
+        cli_main([*argv, "--no-plot", "--out", str(WORK / f"auto{paths}")])
     return next(line for line in buffer.getvalue().splitlines() if line.startswith("start"))
 
 
@@ -82,8 +92,13 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     viewer_figures(args.samples, args.repeat)
-    for paths in (5, 20):
-        print(f"demo, --start auto over {paths} paths: {start_confidence(paths)}")
+    data = resources.files("hallsnap") / "data"
+    with resources.as_file(data) as folder:
+        logs = {"demo": (folder / "office.json", folder / "demo_odometry.csv"), "aces": ACES}
+        for name, (map_file, log) in logs.items():
+            for paths in (5, 20):
+                line = start_confidence(Path(map_file), Path(log), paths)
+                print(f"{name}, --start auto over {paths} paths: {line}")
     return 0
 
 

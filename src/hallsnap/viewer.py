@@ -273,6 +273,8 @@ class _Scene:
         xy = np.column_stack([self.x[k], self.y[k]])
         xy = np.where(mask[:, None], xy, np.nan)
         xy = np.insert(xy, np.flatnonzero(breaks), np.nan, axis=0)
+        gap = np.isnan(xy[:, 0])
+        xy = xy[~(gap & np.r_[True, gap[:-1]])]  # one NaN between stretches is enough
         reasons = [str(s.get("doubt") or "") for s in self.segments]
         sx, sy = self._segment_xy()
         return [
@@ -543,10 +545,15 @@ class _Scene:
             *self._readings_menu(readings),
         ]
         return {
-            "title": {"text": _title(self.run.summary, self.run.hmap.name), "x": 0.01},
+            "title": {
+                "text": _title(self.run.summary, self.run.hmap.name),
+                "x": 0.01,
+                "y": 0.99,
+                "yanchor": "top",
+            },
             "hovermode": "closest",
             "legend": {"orientation": "h", "x": 0.0, "y": 1.02, "yanchor": "bottom"},
-            "margin": {"l": 60, "r": 40, "t": 110, "b": 40},
+            "margin": {"l": 60, "r": 40, "t": 130, "b": 40},
             "sliders": [
                 {
                     "active": 0,
@@ -581,11 +588,10 @@ class _Scene:
                 "type": "dropdown",
                 "buttons": buttons,
                 "active": chosen,
-                "x": 1.0,
-                "y": 1.12,
-                "xanchor": "right",
-                "yanchor": "bottom",
-                "pad": {"r": 4},
+                "x": 1.02,
+                "y": 1.0,
+                "xanchor": "left",
+                "yanchor": "top",
             }
         ]
 
