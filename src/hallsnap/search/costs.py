@@ -75,7 +75,7 @@ def step_costs(
     if not open_end:
         return metric(dm_m, dr_rad, hm_m, hr_rad)
     reach = np.minimum(hm_m, max(dm_m, 1e-6))
-    return metric(dm_m, dr_rad, reach, hr_rad) + 1e-9 * hm_m
+    return np.asarray(metric(dm_m, dr_rad, reach, hr_rad) + 1e-9 * hm_m)
 
 
 def assemble(

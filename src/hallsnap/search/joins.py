@@ -249,7 +249,8 @@ class _Problem:
             return self.rows[span]
         dm, dr, extra, last = self.args[span]
         hm, hr = self.space.kind_hm_m, self.space.kind_hr_rad
-        return np.asarray(step_costs(self.metric, dm, dr, hm, hr, open_end=last)) + extra
+        costs = np.asarray(step_costs(self.metric, dm, dr, hm, hr, open_end=last), np.float64)
+        return np.asarray(costs + extra, dtype=np.float64)
 
     def _rest(self, spans: list[Span]) -> FloatArray:
         """``rest[k]``: a lower bound on the cost of the steps after segment ``k``."""

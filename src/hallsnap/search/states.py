@@ -235,4 +235,10 @@ def first_moves(moves: Moves, starts: Sequence[Start | None]) -> FirstMoves:
             idx, hm = idx[keep], hm[keep]
             hr = wrap_angle(moves.heading_out_rad[idx] - start.heading_rad)
         parts.append((idx, hm, hr, np.full(idx.size, k, dtype=np.int64)))
-    return FirstMoves(*(np.concatenate([p[i] for p in parts]) for i in range(4)))
+    move, hm_m, hr_rad, which = (np.concatenate([p[i] for p in parts]) for i in range(4))
+    return FirstMoves(
+        move.astype(np.int64),
+        hm_m.astype(np.float64),
+        hr_rad.astype(np.float64),
+        which.astype(np.int64),
+    )
