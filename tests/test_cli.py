@@ -351,7 +351,7 @@ def test_locate_after_snap_finds_the_map_in_the_summary(
     assert names == ["readings.csv", "readings.geojson", "values.png"]
     rows = (tmp_path / "loc" / "readings.csv").read_text().splitlines()
     assert rows[1].startswith("1.0,300,")
-    assert rows[1] == "1.0,300,1.0000,0.0000,00-01,1.0000,ok"
+    assert rows[1] == "1.0,300,1.0000,0.0000,00,01,1.0000,ok"
 
 
 def test_snap_with_readings_writes_them_too(grid_files: tuple[Path, Path], tmp_path: Path) -> None:
@@ -604,7 +604,18 @@ def test_evaluate_a_real_snap_against_ground_truth(
     printed = capsys.readouterr().out
     result = json.loads((out / "evaluation.json").read_text())
     assert result["snapped"]["within_2m"] > 0.8
-    assert result["dead reckoning"]["within_2m"] < result["snapped"]["within_2m"]
+    assert result["dead_reckoning"]["within_2m"] < result["snapped"]["within_2m"]
+    table = np.genfromtxt(out / "errors.csv", delimiter=",", names=True)
+    assert table.dtype.names == (
+        "t", "truth_x", "truth_y", "snapped_x", "snapped_y", "snapped_error_m",
+        "dead_reckoning_x", "dead_reckoning_y", "dead_reckoning_error_m",
+    )  # fmt: skip
+    assert table.size == result["snapped"]["samples"]
+    errors = table["snapped_error_m"]
+    assert np.isfinite(errors).sum() == result["snapped"]["covered"]
+    assert np.nanmedian(errors) == pytest.approx(result["snapped"]["median_m"], abs=1e-4)
+    gap = np.hypot(table["snapped_x"] - table["truth_x"], table["snapped_y"] - table["truth_y"])
+    np.testing.assert_allclose(gap, errors, atol=2e-4)
     assert "snapped: median" in printed
     snapped_line = next(line for line in printed.splitlines() if line.startswith("snapped:"))
     assert snapped_line.count("within 2 m") == 1  # --max-error 2 is not listed twice

@@ -377,7 +377,7 @@ def test_readings_in_a_room_are_on_no_hallway(
     header = rows[0]
     room = dict(zip(header, rows[2], strict=True))
     assert room["status"] == "excursion"
-    assert room["hallway"] == ""
+    assert room["hallway_from"] == room["hallway_to"] == ""
     assert room["offset_m"] == ""
     assert float(room["y"]) < -1.0  # in the room, south of the corridor
     assert [dict(zip(header, r, strict=True))["status"] for r in rows[1:]] == [

@@ -50,14 +50,15 @@ def test_readings_at_a_turn_follow_the_hallways_not_the_chord() -> None:
     found = locate_readings(hmap, path, [1.5, 1.75])
     np.testing.assert_allclose(found.x, [20.0, 20.0])
     np.testing.assert_allclose(found.y, [0.0, 0.5])
-    assert [hmap.ids[i] for i in hmap.hallways[found.hallway[1]]] == ["B", "C"]
+    assert [found.hallway_from[1], found.hallway_to[1]] == ["B", "C"]
 
 
 def test_the_hallway_and_offset_of_each_reading(l_path: SnappedPath) -> None:
     hmap = toy_map("L")
     found = locate_readings(hmap, l_path, [5.0, 30.0])
-    halls = [tuple(hmap.ids[i] for i in hmap.hallways[h]) for h in found.hallway]
+    halls = [tuple(hmap.ids[i] for i in hmap.hallways[h]) for h in found.hallway_index]
     assert halls == [("A", "B"), ("B", "C")]
+    assert list(zip(found.hallway_from, found.hallway_to, strict=True)) == halls
     np.testing.assert_allclose(found.offset_m, [5.0, 9.0])
 
 
@@ -65,7 +66,8 @@ def test_readings_outside_the_path_get_no_position(l_path: SnappedPath) -> None:
     found = locate_readings(toy_map("L"), l_path, [-1.0, 0.0, 36.0, 40.0])
     assert found.status.tolist() == ["before_path", "ok", "ok", "after_path"]
     assert np.isnan(found.x[[0, 3]]).all()
-    assert found.hallway[[0, 3]].tolist() == [-1, -1]
+    assert found.hallway_index[[0, 3]].tolist() == [-1, -1]
+    assert found.hallway_from[[0, 3]].tolist() == found.hallway_to[[0, 3]].tolist() == ["", ""]
 
 
 def test_readings_where_the_path_has_no_position_are_off_map() -> None:
@@ -111,5 +113,5 @@ def test_readings_on_a_side_trip_are_on_the_side_hallway_like_the_path() -> None
     np.testing.assert_allclose(at_samples.y, path.y)
     between = locate_readings(hmap, path, [2.5, 3.5])
     assert between.y.tolist() == pytest.approx([-1.5, -3.0])
-    assert [hmap.ids[i] for i in hmap.hallways[between.hallway[1]]] == ["B", "D"]
+    assert [between.hallway_from[1], between.hallway_to[1]] == ["B", "D"]
     assert between.offset_m[1] == pytest.approx(3.0)

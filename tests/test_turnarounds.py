@@ -340,7 +340,7 @@ def test_the_summary_lists_the_turnaround_and_no_points_passed(
     ]
     # readings are placed on the building's hallways
     located = (out / "readings.csv").read_text().splitlines()
-    assert [line.split(",")[4] for line in located[1:]] == ["S-E", "S-E"]
+    assert [line.split(",")[4:6] for line in located[1:]] == [["S", "E"], ["S", "E"]]
     text = capsys.readouterr().out
     assert "path: S > S~E@12 > S > N (1 turnaround mid-hallway)" in text
 

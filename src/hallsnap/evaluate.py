@@ -41,6 +41,9 @@ class Evaluation:
     ----------
     t : ndarray, shape (n,)
         The ground-truth times (s), all of them, in the given order.
+    x, y : ndarray, shape (n,)
+        The path's position (m) at each of those times, interpolated; NaN where it has
+        none.
     error_m : ndarray, shape (n,)
         Distance (m) from the path to the ground truth at each time; NaN where the path
         has no position (outside its time span, or next to a sample without one).
@@ -56,6 +59,8 @@ class Evaluation:
     """
 
     t: FloatArray
+    x: FloatArray
+    y: FloatArray
     error_m: FloatArray
     max_error_m: float
     median_m: float
@@ -66,7 +71,7 @@ class Evaluation:
     coverage: float
 
     def __post_init__(self) -> None:
-        for name in ("t", "error_m"):
+        for name in ("t", "x", "y", "error_m"):
             view = np.asarray(getattr(self, name), dtype=np.float64).view()
             view.setflags(write=False)
             object.__setattr__(self, name, view)
@@ -135,6 +140,8 @@ def evaluate(
     )
     return Evaluation(
         t=gt,
+        x=ex,
+        y=ey,
         error_m=error,
         max_error_m=float(max_error_m),
         median_m=median,

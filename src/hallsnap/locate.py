@@ -23,14 +23,21 @@ Examples
 >>> found = locate_readings(hmap, path, [5.0, 25.0, 99.0])
 >>> found.x.round(2).tolist(), found.status.tolist()
 ([5.0, 20.0, nan], ['ok', 'ok', 'after_path'])
->>> [hmap.ids[i] for i in hmap.hallways[found.hallway[:2]].ravel()], found.offset_m[:2].round(2)
-(['A', 'B', 'B', 'C'], array([5.  , 3.95]))
+>>> found.hallway_from.tolist(), found.hallway_to.tolist(), found.offset_m.round(2).tolist()
+(['A', 'B', ''], ['B', 'C', ''], [5.0, 3.95, nan])
+
+The same columns, by the same names, as ``readings.csv`` has them (a table for pandas:
+``pandas.DataFrame(found.columns())``):
+
+>>> list(found.columns())
+['x', 'y', 'hallway_from', 'hallway_to', 'offset_m', 'status']
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,10 +47,12 @@ from hallsnap.geometry import nearest_on_segments
 from hallsnap.map import HallwayMap
 from hallsnap.path import SnappedPath
 
-__all__ = ["Located", "ReadingStatus", "hallway_profile", "locate_readings"]
+__all__ = ["COLUMNS", "Located", "ReadingStatus", "hallway_profile", "locate_readings"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+COLUMNS = ("x", "y", "hallway_from", "hallway_to", "offset_m", "status")
+"""The located columns, as :class:`Located` and ``readings.csv`` name them."""
 OFF_POLYLINE_M = 1e-3  # a sample this far off its piece of the polyline left it (path.csv
 # is written to 0.1 mm, so a path read back is off by that much on a rotated map)
 
@@ -66,22 +75,33 @@ class Located:
     ----------
     x, y : ndarray, shape (k,)
         Position in the map frame (m); NaN where the reading has none.
-    hallway : ndarray of int, shape (k,)
-        Row of ``hmap.hallways`` the reading lies on; -1 where it is on none.
+    hallway_from, hallway_to : ndarray of str, shape (k,)
+        Ids of the two intersections of the hallway the reading lies on, in the order
+        the map lists them; empty where it is on none.
     offset_m : ndarray, shape (k,)
-        Distance along that hallway from its first intersection; NaN where on none.
+        Distance along that hallway from ``hallway_from``; NaN where on none.
     status : ndarray of str, shape (k,)
         A :class:`ReadingStatus` value per reading.
+    hallway_index : ndarray of int, shape (k,)
+        The same hallway as a row of ``hmap.hallways`` (to index the map's arrays); -1
+        where on none.  Not a column of ``readings.csv``: a row number means nothing
+        outside this map object.
     """
 
     x: FloatArray
     y: FloatArray
-    hallway: IntArray
+    hallway_from: NDArray[np.str_]
+    hallway_to: NDArray[np.str_]
     offset_m: FloatArray
     status: NDArray[np.str_]
+    hallway_index: IntArray
 
     def __len__(self) -> int:
         return int(self.x.size)
+
+    def columns(self) -> dict[str, NDArray[Any]]:
+        """The located columns of ``readings.csv``, by name, in its order."""
+        return {name: getattr(self, name) for name in COLUMNS}
 
     @property
     def ok(self) -> NDArray[np.bool_]:
@@ -135,7 +155,16 @@ def locate_readings(hmap: HallwayMap, path: SnappedPath, t: ArrayLike) -> Locate
         np.interp(times[away], path.t, path.x),
         np.interp(times[away], path.t, path.y),
     )
-    return Located(x, y, hallway, offset, status)
+    ends = _end_ids(hmap, hallway)
+    return Located(x, y, ends[0], ends[1], offset, status, hallway)
+
+
+def _end_ids(hmap: HallwayMap, hallway: IntArray) -> tuple[NDArray[np.str_], NDArray[np.str_]]:
+    """The ids of each hallway's two ends; empty strings for -1 (on no hallway)."""
+    ids = np.array([*hmap.ids, ""])
+    rows = np.vstack([hmap.hallways, [[-1, -1]]])  # row -1: no hallway, id -1: ""
+    ends = rows[hallway]
+    return ids[ends[:, 0]], ids[ends[:, 1]]
 
 
 def _off_the_polyline(
@@ -251,7 +280,7 @@ def hallway_profile(
         The mean of the readings in it.
     """
     use = located.ok & np.isfinite(values)
-    hall = located.hallway[use]
+    hall = located.hallway_index[use]
     length = hmap.hallway_lengths_m()
     bins = np.minimum(np.floor(located.offset_m[use] / bin_m), np.floor(length[hall] / bin_m))
     key, which = np.unique(np.column_stack([hall, bins]), axis=0, return_inverse=True)

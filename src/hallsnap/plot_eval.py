@@ -85,7 +85,7 @@ def plot_error_cdf(evaluations: Mapping[str, Evaluation], ax: Axes | None = None
 
 
 def _label(name: str, ev: Evaluation) -> str:
-    return f"{name}: {100 * ev.within_max:.0f} % within {ev.max_error_m:g} m"
+    return f"{name.replace('_', ' ')}: {100 * ev.within_max:.0f} % within {ev.max_error_m:g} m"
 
 
 def _threshold(ax: Axes, evaluations: Mapping[str, Evaluation], axis: str) -> None:

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 
@@ -37,9 +38,11 @@ def test_columns_and_their_types_survive(tmp_path: Path, corridor_path: SnappedP
     write_readings_csv(tmp_path / "out.csv", readings, located, hmap)
     write_readings_geojson(tmp_path / "out.geojson", readings, located, hmap)
     lines = (tmp_path / "out.csv").read_text().splitlines()
-    assert lines[0] == "time,count,temp,note,x,x_located,y,hallway,offset_m,status"
-    assert lines[1] == '1.5,3,20.25,"a, quoted",7,1.5000,0.0000,A-B,1.5000,ok'
-    assert lines[3] == "30,5,nan,late,8,,,,,after_path"
+    assert lines[0] == (
+        "time,count,temp,note,x,x_located,y,hallway_from,hallway_to,offset_m,status"
+    )
+    assert lines[1] == '1.5,3,20.25,"a, quoted",7,1.5000,0.0000,A,B,1.5000,ok'
+    assert lines[3] == "30,5,nan,late,8,,,,,,after_path"
     geo = json.loads((tmp_path / "out.geojson").read_text())
     assert [f["geometry"]["coordinates"] for f in geo["features"]] == [[1.5, 0.0], [2.5, 0.0]]
     props = geo["features"][0]["properties"]
@@ -49,7 +52,8 @@ def test_columns_and_their_types_survive(tmp_path: Path, corridor_path: SnappedP
         "temp": 20.25,
         "note": "a, quoted",
         "x": 7,
-        "hallway": "A-B",
+        "hallway_from": "A",
+        "hallway_to": "B",
         "offset_m": 1.5,
     }
     assert geo["features"][1]["properties"]["x"] is None
@@ -105,3 +109,24 @@ def test_form_feeds_are_text_and_unterminated_quotes_are_refused(tmp_path: Path)
     src.write_text('t,note\n0.5,"open\n')
     with pytest.raises(OdometryError, match="expected CSV"):
         read_readings_csv(src)
+
+
+def test_the_csv_columns_are_the_located_columns_of_python(
+    tmp_path: Path, corridor_path: SnappedPath
+) -> None:
+    src = tmp_path / "r.csv"
+    src.write_text("t\n1.5\n2.5\n30\n")
+    readings = read_readings_csv(src)
+    hmap = toy_map("corridor")
+    located = locate_readings(hmap, corridor_path, readings.t)
+    write_readings_csv(tmp_path / "out.csv", readings, located, hmap)
+    with (tmp_path / "out.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    columns = located.columns()
+    assert list(rows[0])[1:] == list(columns)
+    for name, values in columns.items():
+        text = [r[name] for r in rows]
+        if values.dtype.kind == "f":
+            np.testing.assert_allclose([float(v or "nan") for v in text], values, atol=1e-4)
+        else:
+            assert text == values.tolist()

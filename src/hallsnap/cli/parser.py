@@ -137,7 +137,7 @@ def _parser() -> argparse.ArgumentParser:
         "--out",
         type=Path,
         metavar="DIR",
-        help="where evaluation.json and evaluation.png go (default: PATH's folder)",
+        help="where evaluation.json, errors.csv and evaluation.png go (default: PATH's folder)",
     )
     noise = sub.add_parser(
         "noise", parents=[common], help="draw the corrections of a finished run (noise.png)"

@@ -28,6 +28,7 @@ from hallsnap.curvature import describe_rate
 from hallsnap.errors import HallsnapError
 from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
+from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
 from hallsnap.io.formats import read_odometry, read_poses
 from hallsnap.io.maps import read_map
 from hallsnap.io.poses import Poses
@@ -230,13 +231,14 @@ def _evaluate(args: argparse.Namespace) -> int:
         )
         x0, y0, heading = _start_pose(args.path, path)
         x, y, _ = odometry.dead_reckon(x0, y0, heading)
-        found["dead reckoning"] = evaluate(
+        found["dead_reckoning"] = evaluate(
             odometry.t, x, y, truth.t, truth.x, truth.y, max_error_m=args.max_error
         )
     out = args.out if args.out is not None else args.path.parent
     with OutputSet(out) as files:
-        document = {k: v.as_dict() for k, v in found.items()}
+        document = evaluation_dict(found)
         files.path("evaluation.json").write_text(json.dumps(document, indent=1) + "\n")
+        write_errors_csv(files.path("errors.csv"), truth.t, truth.x, truth.y, found)
         if _plots_available():
             from hallsnap import plot_eval
 
@@ -408,12 +410,11 @@ def _describe_located(hmap: HallwayMap, found: LocatedReadings, units: str | Non
     if not use.any():
         return text + f"\n{found.value}: no located values"
     k = int(np.flatnonzero(use)[np.argmin(found.values[use])])
-    a, b = hmap.hallways[located.hallway[k]]
     unit = f" {units}" if units else ""
     return text + (
         f"\n{found.value}: {found.values[use].min():.4g} to {found.values[use].max():.4g}"
         f"{unit}; lowest at ({located.x[k]:.1f}, {located.y[k]:.1f}) m on hallway "
-        f"{hmap.ids[a]}-{hmap.ids[b]}"
+        f"{located.hallway_from[k]}-{located.hallway_to[k]}"
     )
 
 

@@ -10,7 +10,10 @@
 - :mod:`hallsnap.io.formats`: any of the above, told by name and content.
 - :mod:`hallsnap.io.poses`: the pose record the log readers return, and the repair of
   timestamps that jitter backwards.
-- :mod:`hallsnap.io.results`: a snap's ``summary.json``, ``path.csv`` and ``path.geojson``.
+- :mod:`hallsnap.io.results`: a snap's ``summary.json``, ``path.csv`` and ``path.geojson``;
+  :func:`read_path` reads a snapped path back.
+- :mod:`hallsnap.io.evaluation`: ``evaluation.json`` and the per-sample ``errors.csv`` of
+  ``hallsnap evaluate``.
 
 Writers never leave a half-written file: they write to a temporary name beside the
 target and rename it when done (:mod:`hallsnap.io.atomic`).
@@ -23,7 +26,7 @@ from hallsnap.io.formats import OdometryFormat, detect_format, read_odometry, re
 from hallsnap.io.maps import read_map, write_map_geojson, write_map_json
 from hallsnap.io.odometry_csv import read_odometry_csv, write_odometry_csv
 from hallsnap.io.poses import Poses
-from hallsnap.io.results import read_path_csv, summary_dict, write_path_csv
+from hallsnap.io.results import read_path, read_path_csv, summary_dict, write_path_csv
 from hallsnap.io.rosbag import read_odometry_rosbag, read_poses_rosbag
 from hallsnap.io.tum import read_odometry_tum, read_poses_tum, write_path_tum
 
@@ -38,6 +41,7 @@ __all__ = [
     "read_odometry_csv",
     "read_odometry_rosbag",
     "read_odometry_tum",
+    "read_path",
     "read_path_csv",
     "read_poses",
     "read_poses_carmen",

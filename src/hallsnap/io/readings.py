@@ -3,11 +3,12 @@ r"""Sensor readings as CSV in, located readings as CSV and GeoJSON out.
 A readings file is any CSV with a header and one time column (seconds, on the odometry's
 clock); every other column is carried through untouched.  ``readings.csv`` is the input,
 row for row with every field's text unchanged (quoted only where CSV needs it), with the
-located columns appended: ``x``, ``y`` (m, map
-frame), ``hallway`` (``FROM-TO`` ids; the offset is measured from ``FROM``), ``offset_m``
-and ``status`` (``ok``, ``before_path``, ``after_path``, ``off_map`` or ``excursion``; the
-position columns are empty unless ``ok``, but for ``x`` and ``y`` of a reading taken on an
-excursion off the map).  A located column whose name the input already uses gets the
+located columns appended, named as :class:`~hallsnap.locate.Located` names them:
+``x``, ``y`` (m, map frame), ``hallway_from`` and ``hallway_to`` (the ids of the hallway's
+two intersections), ``offset_m`` (from ``hallway_from``) and ``status`` (``ok``,
+``before_path``, ``after_path``, ``off_map`` or ``excursion``; the position columns are
+empty unless ``ok``, but for ``x`` and ``y`` of a reading taken on an excursion off the
+map).  A located column whose name the input already uses gets the
 suffix ``_located``.  ``readings.geojson`` has one Point per reading with a position, with every
 input column as a property, typed (integers, numbers, or strings; empty is null).
 
@@ -41,7 +42,7 @@ from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
 from hallsnap.io.text import check_not_binary
 from hallsnap.io.textfmt import format_csv
-from hallsnap.locate import Located, ReadingStatus
+from hallsnap.locate import COLUMNS, Located, ReadingStatus
 from hallsnap.map import HallwayMap
 
 __all__ = [
@@ -53,7 +54,7 @@ __all__ = [
     "write_readings_geojson",
 ]
 
-LOCATED_COLUMNS = ("x", "y", "hallway", "offset_m", "status")
+LOCATED_COLUMNS = COLUMNS
 _INT = re.compile(r"^[+-]?\d+$")
 
 
@@ -200,11 +201,6 @@ def _located_header(readings: Readings) -> list[str]:
     return [c if c not in taken else f"{c}_located" for c in LOCATED_COLUMNS]
 
 
-def _hallway_names(hmap: HallwayMap, located: Located) -> list[str]:
-    names = np.array([f"{hmap.ids[a]}-{hmap.ids[b]}" for a, b in hmap.hallways.tolist()] + [""])
-    return list(names[located.hallway].tolist())  # -1 (no position) picks the last, ""
-
-
 def _numbers(values: NDArray[np.float64], decimals: int) -> list[str]:
     """Fixed-point text, empty for NaN."""
     finite = np.isfinite(values)
@@ -220,7 +216,8 @@ def write_readings_csv(
     extra = zip(
         _numbers(located.x, 4),
         _numbers(located.y, 4),
-        _hallway_names(hmap, located),
+        located.hallway_from.tolist(),
+        located.hallway_to.tolist(),
         _numbers(located.offset_m, 4),
         located.status.tolist(),
         strict=True,
@@ -272,11 +269,12 @@ def readings_geojson_lines(
     which is many times faster than building a dict per reading.
     """
     rows = np.flatnonzero(located.placed)
-    keys = [json.dumps(k) for k in (*readings.header, *_located_header(readings)[2:4])]
-    names = _hallway_names(hmap, located)
+    keys = [json.dumps(k) for k in (*readings.header, *_located_header(readings)[2:5])]
     columns = [_json_column([r[k] for r in readings.rows]) for k in range(len(readings.header))]
     offsets = np.round(located.offset_m, 4).tolist()
-    columns += [_json_strings(names), [repr(v) if v == v else "null" for v in offsets]]
+    columns += [_json_strings(located.hallway_from.tolist())]
+    columns += [_json_strings(located.hallway_to.tolist())]
+    columns += [[repr(v) if v == v else "null" for v in offsets]]
     x = [repr(v) for v in np.round(located.x, 4).tolist()]
     y = [repr(v) for v in np.round(located.y, 4).tolist()]
     yield '{"type": "FeatureCollection", "properties": {"units": "m"}, "features": [\n'
