@@ -29,7 +29,7 @@ from hallsnap.floorplan import (
     read_walls,
     write_points_geojson,
 )
-from hallsnap.io.maps import read_map, write_map_json
+from hallsnap.io.maps import read_map, write_map
 
 __all__ = ["add_map_commands", "run_map"]
 
@@ -71,7 +71,13 @@ def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     plan.add_argument("--grid", type=Path, help="ROS map_server YAML (occupancy grid)")
     plan.add_argument("--walls", type=Path, help="walls as GeoJSON lines and polygons")
     build.add_argument("--points", type=Path, required=True, help="points: CSV id,x,y or GeoJSON")
-    build.add_argument("-o", "--out", type=Path, required=True, help="map JSON to write")
+    build.add_argument(
+        "-o",
+        "--out",
+        type=Path,
+        required=True,
+        help="map to write: hallsnap JSON, or GeoJSON if it ends in .geojson",
+    )
     _add_tuning(build, build_map, _BUILD)
     propose = msub.add_parser(
         "propose", parents=[common], help="suggest intersection points from a grid"
@@ -120,7 +126,7 @@ def _build(args: argparse.Namespace) -> int:
     obstacle = read_occupancy(args.grid) if args.grid else read_walls(args.walls)
     points = read_points(args.points)
     hmap = build_map(points, obstacle, **_tuning(args, _BUILD), name=args.out.stem)
-    write_map_json(args.out, hmap)
+    write_map(args.out, hmap)
     print(f"{len(hmap)} points, {len(hmap.hallways)} hallways: wrote {args.out}", file=sys.stderr)
     return 0
 

@@ -126,7 +126,9 @@ def test_round_trip(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("image m.pgm\n", r"m.yaml line 1: expected 'key: value'"),
+        ("image m.pgm\n", r"m.yaml: expected map_server YAML fields \(key: value\), got a str"),
+        ("image: [m.pgm\n", r"m.yaml line 2: expected map_server YAML, expected ',' or ']'"),
+        ("# nothing\n", r"m.yaml: expected map_server YAML fields, got an empty file"),
         ("image: m.pgm\n", r"m.yaml: resolution: missing"),
         (YAML.format(neg=0).replace("0.5", "-1"), r"resolution: expected a positive number"),
         (
@@ -215,3 +217,29 @@ def test_aces_grid_is_small_and_readable() -> None:
     grid = read_occupancy(ROOT / "examples" / "aces" / "aces_map.yaml")
     assert (ROOT / "examples" / "aces" / "aces_map.pgm").stat().st_size < 400_000
     assert grid.free.sum() > 50_000
+
+
+def test_yaml_written_by_pyyaml_with_block_lists_is_read(tmp_path: Path) -> None:
+    yaml = pytest.importorskip("yaml")
+    write_grid(tmp_path, np.array([[0, 254, 205]]))
+    fields = {
+        "image": "m.pgm",
+        "resolution": 0.5,
+        "origin": [1.0, 2.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
+    text = yaml.safe_dump(fields, default_flow_style=False)
+    assert "- 1.0\n" in text  # a block-style list, one item per line
+    (tmp_path / "m.yaml").write_text("# written by PyYAML\n" + text)
+    grid = read_occupancy(tmp_path / "m.yaml")
+    assert grid.origin == (1.0, 2.0, 0.0)
+    assert grid.free[0].tolist() == [False, True, False]
+
+
+def test_yaml_tags_that_would_run_code_are_refused(tmp_path: Path) -> None:
+    write_grid(tmp_path, np.zeros((2, 2)))
+    (tmp_path / "m.yaml").write_text("image: !!python/object/apply:os.system ['true']\n")
+    with pytest.raises(FloorPlanError, match=r"m.yaml line 1: expected map_server YAML"):
+        read_occupancy(tmp_path / "m.yaml")

@@ -210,3 +210,50 @@ def test_the_positive_and_zero_is_off_lists_cover_every_keyword() -> None:
     expected = {("propose", k) for k in tuning_keywords(propose_points)}
     expected |= {("build", k) for k in tuning_keywords(build_map)}
     assert covered == expected
+
+
+def test_build_writes_geojson_when_asked_and_it_reads_back_the_same(
+    wide_and_narrow: tuple[Path, Path], tmp_path: Path
+) -> None:
+    from hallsnap.io import read_map
+
+    grid, points = wide_and_narrow
+    argv = ["map", "build", "--grid", str(grid), "--points", str(points)]
+    assert run([*argv, "-o", str(tmp_path / "m.geojson")]) == 0
+    assert run([*argv, "-o", str(tmp_path / "m.json")]) == 0
+    doc = json.loads((tmp_path / "m.geojson").read_text())
+    assert doc["type"] == "FeatureCollection"
+    kinds = {f["geometry"]["type"] for f in doc["features"]}
+    assert kinds == {"Point", "LineString"}
+    a, b = read_map(tmp_path / "m.geojson"), read_map(tmp_path / "m.json")
+    assert a.ids == b.ids
+    assert a.hallways.tolist() == b.hallways.tolist()
+
+
+def test_snap_onto_a_grid_says_to_build_a_map_or_builds_it_when_asked(
+    wide_and_narrow: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hallsnap import HallwayMap, walk_odometry
+    from hallsnap.io import read_path_csv, write_odometry_csv
+
+    grid, _ = wide_and_narrow
+    centre = HallwayMap.from_records(
+        [("A", 2, 3), ("B", 17.75, 3), ("C", 17.75, 17)], [("A", "B"), ("B", "C")]
+    )
+    odo = tmp_path / "odo.csv"
+    write_odometry_csv(odo, walk_odometry(centre, ["A", "B", "C"], rng=np.random.default_rng(0)))
+    out = tmp_path / "out"
+    argv = ["snap", str(grid), str(odo), "--start-pose", "2,3,0", "--no-plot", "--out", str(out)]
+    assert run(argv) == 2
+    err = capsys.readouterr().err
+    assert "a ROS map_server occupancy grid, not a hallway map" in err
+    assert f"hallsnap map build --grid {grid}" in err
+    assert not out.exists()
+    assert run([*argv, "--build-map"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert Path(summary["map_file"]) == (out / "built_map.json").resolve()
+    _, x, y, _ = read_path_csv(out / "path.csv")
+    assert np.hypot(x[-1] - 17.75, y[-1] - 17) < 1.0  # walked up the narrow corridor
+    readings = tmp_path / "r.csv"
+    readings.write_text("t,v\n1.0,3\n")
+    assert run(["locate", str(out / "path.csv"), str(readings), "--out", str(out)]) == 0

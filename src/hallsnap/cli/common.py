@@ -18,6 +18,7 @@ DEMO_MISMATCH = 3
 
 
 BUNDLED = ("office", "grid8", "corridors")
+BUILT_MAP = "built_map.json"  # snap --build-map: the map made from the grid, in --out
 
 
 NOISE_OPTIONS = (

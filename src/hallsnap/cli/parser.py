@@ -47,7 +47,19 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     snap = sub.add_parser("snap", parents=[common], help="snap an odometry log onto a hallway map")
-    snap.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+    snap.add_argument(
+        "map",
+        type=Path,
+        help="hallway map (hallsnap JSON, GeoJSON or GeoPackage); with --build-map, "
+        "a ROS map_server YAML occupancy grid",
+    )
+    snap.add_argument(
+        "--build-map",
+        action="store_true",
+        help="MAP is a ROS map_server YAML: make the hallway map from it as map propose "
+        "and map build do (default tuning), snap onto it and save it as "
+        "built_map.json in --out",
+    )
     snap.add_argument(
         "odometry",
         type=Path,

@@ -18,6 +18,7 @@ import numpy as np
 from hallsnap.calibrate import Calibrated, Estimate, calibrate
 from hallsnap.cli.common import (
     AUTO,
+    BUILT_MAP,
     DEMO_MISMATCH,
     _load_map,
     _plots_available,
@@ -30,7 +31,7 @@ from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
 from hallsnap.io.formats import read_odometry, read_poses
-from hallsnap.io.maps import read_map
+from hallsnap.io.maps import read_map, write_map_json
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
@@ -134,7 +135,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
     if args.excursions == "on":
         _check_excursion_options(args)
-    hmap = _load_map(args.map)
+    hmap = _map_from_grid(args.map) if args.build_map else _load_map(args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
@@ -149,11 +150,15 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             beam_width=max(20, 4 * args.alternatives, args.beam_width),
         )
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
+        map_file = args.map
+        if args.build_map:
+            write_map_json(files.path(BUILT_MAP), hmap)
+            map_file = files.folder / BUILT_MAP
         write_snap(
             files,
             hmap,
             match,
-            args.map,
+            map_file,
             plot=not args.no_plot,
             calibrated=calibrated,
             ranked=ranked,
@@ -166,6 +171,18 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
                 files, hmap, match.path, readings, value=args.value, units=args.units
             )
     return _SnapRun(hmap, match, calibrated, found, files)
+
+
+def _map_from_grid(grid_yaml: Path) -> HallwayMap:
+    """``--build-map``: the hallway map ``map build`` makes with the points ``map propose`` finds.
+
+    Both with their default tuning; the result is saved beside the outputs, to check
+    with ``hallsnap map show`` and to edit.
+    """
+    from hallsnap.floorplan import build_map, propose_points, read_occupancy
+
+    grid = read_occupancy(grid_yaml)
+    return build_map(propose_points(grid), grid, name=Path(grid_yaml).stem)
 
 
 def _check_excursion_options(args: argparse.Namespace) -> None:

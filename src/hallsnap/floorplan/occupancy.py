@@ -10,9 +10,9 @@ otherwise.  In ``raw`` mode the value is the occupancy in percent (0-100; 255 an
 values are unknown) and is thresholded the same way.  ``scale`` differs from ``trinary``
 only in the values ROS publishes between the thresholds, which hallsnap does not use.
 
-The file is parsed by a small reader for the flat ``key: value`` YAML that
-``map_server`` writes (numbers, strings, one-line ``[a, b, c]`` lists and ``#``
-comments); no YAML library is needed.
+The file is read with PyYAML's safe loader (plain data only: no tags that run code), so
+any YAML that holds these fields will do: one-line ``[a, b, c]`` lists as ``map_server``
+writes them, block-style lists as PyYAML's own ``dump`` writes them, comments, quotes.
 
 Examples
 --------
@@ -167,10 +167,10 @@ def read_occupancy(path: str | os.PathLike[str]) -> OccupancyGrid:
     InputFileError
         The YAML or its image is missing or unreadable.
     FloorPlanError
-        YAML that is not flat ``key: value`` lines, a missing field, a bad value; the
-        message names the file and the field.
+        Not YAML, YAML that is not a mapping of fields, a missing field, a bad value;
+        the message names the file and the line or field.
     MissingExtraError
-        Pillow (the ``floorplan`` extra) is not installed.
+        Pillow or PyYAML (the ``floorplan`` extra) is not installed.
 
     Examples
     --------
@@ -232,57 +232,29 @@ def write_occupancy(
 
 def _parse_yaml(p: Path) -> dict[str, Any]:
     try:
+        import yaml
+    except ImportError as err:
+        raise MissingExtraError(
+            "reading map_server YAML needs PyYAML: pip install 'hallsnap[floorplan]'"
+        ) from err
+    try:
         text = p.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as err:
         raise InputFileError(f"{p}: expected a UTF-8 YAML map file, got binary data") from err
-    fields: dict[str, Any] = {}
-    for n, raw in enumerate(text.splitlines(), start=1):
-        line = _strip_comment(raw).rstrip()
-        if not line.strip() or line.strip() in ("---", "..."):
-            continue
-        key, sep, value = line.partition(":")
-        if not sep or not key.strip() or key != key.lstrip() or " " in key.strip():
-            raise FloorPlanError(
-                f"{p} line {n}: expected 'key: value' (a flat map_server YAML), got {raw!r}"
-            )
-        fields[key.strip()] = _scalar_or_list(value.strip(), p, n)
-    if not fields:
+    try:
+        fields = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise FloorPlanError(f"{p}{where}: expected map_server YAML, {problem}") from err
+    if fields is None:
         raise FloorPlanError(f"{p}: expected map_server YAML fields, got an empty file")
-    return fields
-
-
-def _strip_comment(line: str) -> str:
-    quote = ""
-    for k, ch in enumerate(line):
-        if ch in "'\"" and (not quote or quote == ch):
-            quote = "" if quote else ch
-        elif ch == "#" and not quote and (k == 0 or line[k - 1].isspace()):
-            return line[:k]
-    return line
-
-
-def _scalar_or_list(value: str, p: Path, n: int) -> Any:
-    if value.startswith("["):
-        if not value.endswith("]"):
-            raise FloorPlanError(
-                f"{p} line {n}: expected a one-line list [a, b, c], got {value!r}"
-            )
-        inner = value[1:-1].strip()
-        return [_scalar(v.strip()) for v in inner.split(",")] if inner else []
-    return _scalar(value)
-
-
-def _scalar(value: str) -> Any:
-    if len(value) >= 2 and value[0] == value[-1] and value[0] in "'\"":
-        return value[1:-1]
-    try:
-        return int(value)
-    except ValueError:
-        pass
-    try:
-        return float(value)
-    except ValueError:
-        return value
+    if not isinstance(fields, dict):
+        raise FloorPlanError(
+            f"{p}: expected map_server YAML fields (key: value), got a {type(fields).__name__}"
+        )
+    return {str(k): v for k, v in fields.items()}
 
 
 def _number(value: Any, p: Path, key: str) -> float:

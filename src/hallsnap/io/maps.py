@@ -7,11 +7,14 @@ optional)::
      "intersections": [{"id": "A", "x": 0.0, "y": 0.0}, ...],
      "hallways": [["A", "B"], ...]}
 
-GeoJSON: a FeatureCollection whose Point features with an ``id`` property (or a feature
-``id``) are intersections and whose LineString features are hallways.  A hallway's ends
-are matched to intersections by its ``from``/``to`` properties, or else by coordinates
-within 1 cm.  Coordinates are metres in the map frame (a local, projected frame; not
-longitude and latitude).
+GeoJSON: a FeatureCollection of *linework* as a GIS draws it: LineString and
+MultiLineString features are hallways, polylines with a vertex at every bend; Point
+features with an ``id`` property (or a feature ``id``) are named intersections (optional).
+A line's ``from``/``to`` properties name the points its ends are at.  Lines are noded
+where they cross, meet or pass through a point (within 1 cm); every vertex is an
+intersection, and the others get ids ``n1``, ``n2``, ... (:mod:`hallsnap.io.linework`).
+Coordinates are metres in the map frame (a local, projected frame; not longitude and
+latitude).
 
 :func:`read_map` tells the two apart by content, not by file name.
 
@@ -30,18 +33,39 @@ from __future__ import annotations
 
 import json
 import os
+import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, MapError
 from hallsnap.io.atomic import check_readable, write_atomic
+from hallsnap.io.linework import Line, NamedPoint, map_from_lines
 from hallsnap.map import HallwayMap
 
-__all__ = ["map_to_geojson", "map_to_json", "read_map", "write_map_geojson", "write_map_json"]
+__all__ = [
+    "map_to_geojson",
+    "map_to_json",
+    "read_map",
+    "write_map",
+    "write_map_geojson",
+    "write_map_json",
+]
 
 FORMAT = "hallsnap.map/1"
-MATCH_TOLERANCE_M = 0.01
+IMAGE_MAGIC = (b"\x89PNG", b"P5", b"P2", b"\xff\xd8")
+FROM_GRID = (
+    "make one from it with hallsnap map propose --grid {grid} -o points.geojson, then "
+    "hallsnap map build --grid {grid} --points points.geojson -o map.json (or let "
+    "hallsnap snap do both: --build-map)"
+)
+FROM_FLOOR_PLAN = (
+    "give its ROS map_server YAML to hallsnap map propose and map build (--grid), or "
+    "mark the hallways as GeoJSON lines"
+)
+_YAML_KEY = re.compile(rb"^\s*(image|resolution)\s*:", re.MULTILINE)
 
 
 def read_map(path: str | os.PathLike[str]) -> HallwayMap:
@@ -53,13 +77,24 @@ def read_map(path: str | os.PathLike[str]) -> HallwayMap:
         Missing file, a directory, or not UTF-8 text.
     MapError
         Not JSON, or a map that is malformed; the message names the file and the field.
+        A floor plan given as a map (a ROS ``map_server`` YAML, an image) is refused with
+        the commands that make a hallway map from it.
     """
     p = check_readable(path, "map")
+    data = p.read_bytes()
     try:
-        doc = json.loads(p.read_bytes().decode("utf-8-sig"))
+        doc = json.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError as err:
+        if data.startswith(IMAGE_MAGIC):
+            raise MapError(f"{p}: an image, not a hallway map; {FROM_FLOOR_PLAN}") from err
         raise InputFileError(f"{p}: expected a UTF-8 JSON map, got binary data") from err
     except json.JSONDecodeError as err:
+        if _is_map_server_yaml(data):
+            raise MapError(
+                f"{p}: a ROS map_server occupancy grid, not a hallway map; {FROM_GRID}".format(
+                    grid=p
+                )
+            ) from err
         raise MapError(f"{p} line {err.lineno}: expected JSON, {err.msg.lower()}") from err
     try:
         if isinstance(doc, dict) and doc.get("type") == "FeatureCollection":
@@ -127,19 +162,16 @@ def _number(value: Any, where: str) -> float:
 
 def _from_geojson(doc: dict[str, Any], *, default_name: str) -> HallwayMap:
     features = _field_list(doc, "features")
-    rows: list[tuple[str, float, float]] = []
-    lines: list[tuple[int, dict[str, Any]]] = []
+    points: list[NamedPoint] = []
+    lines: list[Line] = []
     for k, f in enumerate(features):
         kind = _geometry_type(f, k)
         if kind == "Point":
-            rows.append(_geo_point(f, k))
+            points.append(_geo_point(f, k))
         else:
-            lines.append((k, f))
-    if not rows:
-        raise MapError("features: expected Point features for intersections, found none")
-    pairs = [_geo_line(f, k, rows) for k, f in lines]
+            lines += _geo_lines(f, k, kind)
     name = (doc.get("properties") or {}).get("name", doc.get("name", default_name))
-    return HallwayMap.from_records(rows, pairs, name=str(name))
+    return map_from_lines(points, lines, name=str(name))
 
 
 def _geometry_type(f: Any, k: int) -> str:
@@ -151,15 +183,15 @@ def _geometry_type(f: Any, k: int) -> str:
         raise MapError(f"{where}.properties: expected an object, got {type(props).__name__}")
     geom = f.get("geometry")
     kind = geom.get("type") if isinstance(geom, dict) else None
-    if kind not in ("Point", "LineString"):
+    if kind not in ("Point", "LineString", "MultiLineString"):
         raise MapError(
-            f"{where}.geometry: expected a Point (intersection) or a LineString "
-            f"(hallway), got {kind!r}"
+            f"{where}.geometry: expected a Point (intersection), a LineString or a "
+            f"MultiLineString (hallways), got {kind!r}"
         )
     return str(kind)
 
 
-def _geo_point(f: dict[str, Any], k: int) -> tuple[str, float, float]:
+def _geo_point(f: dict[str, Any], k: int) -> NamedPoint:
     where = f"features[{k}]"
     props = f.get("properties") or {}
     node_id = props.get("id", f.get("id"))
@@ -168,66 +200,44 @@ def _geo_point(f: dict[str, Any], k: int) -> tuple[str, float, float]:
     coords = f["geometry"].get("coordinates")
     if not (isinstance(coords, list) and len(coords) >= 2):
         raise MapError(f"{where}.geometry.coordinates: expected [x, y], got {coords!r}")
-    return (
+    return NamedPoint(
+        where,
         _id(node_id, f"{where}.properties.id"),
         _number(coords[0], f"{where}.geometry.coordinates[0]"),
         _number(coords[1], f"{where}.geometry.coordinates[1]"),
     )
 
 
-def _geo_line(f: dict[str, Any], k: int, rows: list[tuple[str, float, float]]) -> tuple[str, str]:
+def _geo_lines(f: dict[str, Any], k: int, kind: str) -> list[Line]:
+    """The lines of a LineString or MultiLineString feature; ``from``/``to`` name its ends."""
     where = f"features[{k}]"
     props = f.get("properties") or {}
     coords = f["geometry"].get("coordinates")
+    parts = coords if kind == "MultiLineString" else [coords]
+    if not isinstance(parts, list):
+        raise MapError(f"{where}.geometry.coordinates: expected a list of lines")
+    ends = [
+        _id(props[e], f"{where}.properties.{e}") if props.get(e) is not None else None
+        for e in ("from", "to")
+    ]
+    if kind == "MultiLineString" and len(parts) > 1 and any(ends):
+        raise MapError(f"{where}: from/to name the ends of one line, not of a MultiLineString")
+    names = [where] if len(parts) == 1 else [f"{where} part {p}" for p in range(len(parts))]
+    return [Line(n, _positions(c, n), *ends) for n, c in zip(names, parts, strict=True)]
+
+
+def _positions(coords: Any, where: str) -> NDArray[np.float64]:
     if not (isinstance(coords, list) and len(coords) >= 2):
         raise MapError(f"{where}.geometry.coordinates: expected at least two positions")
-    _check_straight(coords, where)
-    if "from" in props and "to" in props:
-        known = {r[0] for r in rows}
-        ends = [_id(props[e], f"{where}.properties.{e}") for e in ("from", "to")]
-        for e, node in zip(("from", "to"), ends, strict=True):
-            if node not in known:
-                raise MapError(f"{where}.properties.{e}: unknown intersection id {node!r}")
-        return ends[0], ends[1]
-    return _nearest_id(coords[0], rows, f"{where} start"), _nearest_id(
-        coords[-1], rows, f"{where} end"
-    )
-
-
-def _check_straight(coords: list[Any], where: str) -> None:
-    """A hallway is straight: every interior vertex within 1 cm of the line between its ends."""
-    if len(coords) < 3:
-        return
-    try:
-        xy = np.array([c[:2] for c in coords], dtype=np.float64)
-    except (TypeError, ValueError, IndexError) as err:
-        raise MapError(f"{where}.geometry.coordinates: expected [x, y] positions") from err
-    a, b = xy[0], xy[-1]
-    d = b - a
-    length = float(np.hypot(*d))
-    inner = xy[1:-1] - a
-    off = np.abs(inner[:, 0] * d[1] - inner[:, 1] * d[0]) / max(length, 1e-12)
-    if off.max() > MATCH_TOLERANCE_M:
-        k = int(np.argmax(off)) + 1
-        raise MapError(
-            f"{where}: a hallway must be straight; vertex {k} is {off.max():.2f} m "
-            "off the line between its ends (split it at an intersection)"
+    out = np.empty((len(coords), 2))
+    for k, c in enumerate(coords):
+        if not (isinstance(c, list) and len(c) >= 2):
+            raise MapError(f"{where}.geometry.coordinates[{k}]: expected [x, y], got {c!r}")
+        out[k] = (
+            _number(c[0], f"{where}.geometry.coordinates[{k}][0]"),
+            _number(c[1], f"{where}.geometry.coordinates[{k}][1]"),
         )
-
-
-def _nearest_id(pos: Any, rows: list[tuple[str, float, float]], where: str) -> str:
-    if not (isinstance(pos, list) and len(pos) >= 2):
-        raise MapError(f"{where}: expected a position [x, y], got {pos!r}")
-    x, y = _number(pos[0], where), _number(pos[1], where)
-    xy = np.array([(r[1], r[2]) for r in rows])
-    d = np.hypot(xy[:, 0] - x, xy[:, 1] - y)
-    k = int(np.argmin(d))
-    if d[k] > MATCH_TOLERANCE_M:
-        raise MapError(
-            f"{where} ({x:g}, {y:g}): no intersection within "
-            f"{MATCH_TOLERANCE_M * 100:g} cm (nearest {rows[k][0]!r}, {d[k]:.3g} m)"
-        )
-    return rows[k][0]
+    return out
 
 
 def map_to_json(hmap: HallwayMap) -> dict[str, Any]:
@@ -280,3 +290,26 @@ def write_map_json(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
 def write_map_geojson(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
     """Write ``hmap`` as GeoJSON."""
     write_atomic(path, (json.dumps(map_to_geojson(hmap)) + "\n").encode())
+
+
+def write_map(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
+    """Write ``hmap`` in the format its name says: ``.geojson`` GeoJSON, else hallsnap JSON.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 10, 0)], [("A", "B")])
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "m.geojson"
+    >>> write_map(p, hmap)
+    >>> json.loads(p.read_text())["type"]
+    'FeatureCollection'
+    """
+    if Path(path).suffix.lower() == ".geojson":
+        write_map_geojson(path, hmap)
+    else:
+        write_map_json(path, hmap)
+
+
+def _is_map_server_yaml(data: bytes) -> bool:
+    """Whether the text has the ``image:`` and ``resolution:`` keys of a map_server YAML."""
+    return {m.group(1) for m in _YAML_KEY.finditer(data[:65536])} == {b"image", b"resolution"}
