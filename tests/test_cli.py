@@ -13,7 +13,7 @@ from hallsnap import walk_odometry
 from hallsnap.cli import main
 from hallsnap.io import read_path_csv, write_map_json, write_odometry_csv
 
-OUTPUTS = ["path.csv", "path.geojson", "report.png", "summary.json"]
+OUTPUTS = ["intersections.geojson", "path.csv", "path.geojson", "report.png", "summary.json"]
 
 
 @pytest.fixture
@@ -55,11 +55,13 @@ def test_snap_writes_every_output(
     _, x, y, _ = read_path_csv(out / "path.csv")
     assert (x[-1], y[-1]) == pytest.approx((10.0, 10.0))
     geo = json.loads((out / "path.geojson").read_text())
-    assert geo["features"][0]["geometry"]["type"] == "LineString"
-    assert {f["properties"]["id"] for f in geo["features"][1:]} == {"00", "01", "02", "12", "11"}
+    assert [f["geometry"]["type"] for f in geo["features"]] == ["LineString"]
+    points = json.loads((out / "intersections.geojson").read_text())["features"]
+    assert {f["properties"]["id"] for f in points} == {"00", "01", "02", "12", "11"}
+    assert summary["placement"]["kind"] == "local"
     printed = capsys.readouterr().out
     assert "path: 00 > 01 > 02 > 12 > 11" in printed
-    assert "wrote path.csv" in printed or "wrote summary.json" in printed
+    assert "wrote intersections.geojson, path.csv" in printed
 
 
 def test_snap_tries_every_heading_and_takes_a_start_pose(
@@ -239,7 +241,12 @@ def test_without_matplotlib_the_rest_is_written(
     )
     out = tmp_path / "out"
     assert main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["path.csv", "path.geojson", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "intersections.geojson",
+        "path.csv",
+        "path.geojson",
+        "summary.json",
+    ]
     assert "pip install 'hallsnap[plot]'" in capsys.readouterr().err
 
 
@@ -264,7 +271,12 @@ def test_a_new_run_removes_stale_outputs(grid_files: tuple[Path, Path], tmp_path
     assert (
         main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out), "--no-plot"]) == 0
     )
-    assert sorted(p.name for p in out.iterdir()) == ["path.csv", "path.geojson", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "intersections.geojson",
+        "path.csv",
+        "path.geojson",
+        "summary.json",
+    ]
 
 
 def test_a_failed_write_leaves_nothing_behind(

@@ -385,7 +385,7 @@ def test_readings_in_a_room_are_on_no_hallway(
         "excursion",
         "ok",
     ]
-    geo = _strict_json((out / "path.geojson").read_text())
+    geo = _strict_json((out / "excursions.geojson").read_text())
     (trip,) = [f for f in geo["features"] if f["properties"]["kind"] == "excursion"]
     assert trip["properties"]["from"] == "A~C@8"
     assert min(y for _, y in trip["geometry"]["coordinates"]) == pytest.approx(-5.0, abs=0.3)

@@ -331,7 +331,7 @@ def test_the_summary_lists_the_turnaround_and_no_points_passed(
         ids = a["intersections"]
         # a turnaround point is listed only where the path turns back there
         assert all(ids[k - 1] == ids[k + 1] for k, i in enumerate(ids) if "~" in i)
-    geo = json.loads((out / "path.geojson").read_text())
+    geo = json.loads((out / "intersections.geojson").read_text())
     points = [f["properties"] for f in geo["features"] if f["geometry"]["type"] == "Point"]
     assert [(p["id"], p["kind"]) for p in points] == [
         ("S", "intersection"),

@@ -1,8 +1,10 @@
 """The result files of a run, written together or not at all (used by the command line).
 
-:func:`write_snap` writes ``summary.json``, ``path.csv``, ``path.geojson`` and
-``report.png`` (drawn in a background worker meanwhile); :func:`write_located` writes
-``readings.csv``, ``readings.geojson`` and, for a value column, ``values.png``.  Both write
+:func:`write_snap` writes ``summary.json``, ``path.csv``, the GeoJSON layers of the path
+(``path.geojson``, ``intersections.geojson``, ``excursions.geojson``:
+:mod:`hallsnap.io.layers`) and ``report.png`` (drawn in a background worker meanwhile);
+:func:`write_located` writes ``readings.csv``, ``readings.geojson`` and, for a value
+column, ``values.png``.  Both write
 into an :class:`~hallsnap.io.atomic.OutputSet`, which publishes every file at the end or,
 if anything fails, none.  Pictures need the ``plot`` extra; without it they are skipped
 with a warning on stderr.
@@ -25,13 +27,15 @@ from hallsnap import background
 from hallsnap.calibrate import Calibrated
 from hallsnap.errors import HallsnapError
 from hallsnap.io.atomic import OutputSet
+from hallsnap.io.gis import Placement
+from hallsnap.io.layers import LAYER_FILES, write_path_layers
 from hallsnap.io.readings import (
     Readings,
     column_values,
     write_readings_csv,
     write_readings_geojson,
 )
-from hallsnap.io.results import path_geojson, summary_dict, write_path_csv
+from hallsnap.io.results import summary_dict, write_path_csv
 from hallsnap.locate import Located, locate_readings
 from hallsnap.map import HallwayMap
 from hallsnap.path import SnappedPath
@@ -51,7 +55,15 @@ __all__ = [
     "write_snap",
 ]
 
-SNAP_FILES = ("summary.json", "path.csv", "path.geojson", "path.tum", "report.png", "noise.png")
+SNAP_FILES = (
+    "summary.json",
+    "path.csv",
+    *LAYER_FILES,
+    "path.tum",
+    "path.gpkg",
+    "report.png",
+    "noise.png",
+)
 LOCATE_FILES = ("readings.csv", "readings.geojson", "values.png")
 
 
@@ -74,23 +86,27 @@ def write_snap(
     plot: bool,
     calibrated: Calibrated | None = None,
     ranked: Sequence[Ranked] = (),
+    placement: Placement | None = None,
 ) -> None:
     """Stage the files of a snap; ``summary.json`` records which map was used.
 
     ``hmap`` is the map to draw (the caller's, without turnaround points); ids come from
     the map snapped onto, ``match.hmap``, which ``ranked`` must have been found on too.
+    ``placement`` places the GeoJSON layers in the world (default: the local map frame);
+    ``summary.json`` records it.
     """
+    place = placement or Placement.local()
     report = _start_report(files, hmap, match) if plot else None
     try:
         summary = {**summary_dict(match), "map_file": str(map_file.resolve())}
+        summary["placement"] = place.as_dict()
         if calibrated is not None:
             summary["calibration"] = calibration_dict(calibrated)
         if ranked:
             summary["alternatives"] = [alternative_dict(match.hmap, r) for r in ranked]
         files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
         write_path_csv(files.path("path.csv"), match.path)
-        geo = path_geojson(match)
-        files.path("path.geojson").write_text(json.dumps(geo) + "\n")
+        write_path_layers(files, match, place)
     except BaseException:
         if report is not None:
             report.cancel()  # so that it writes nothing after the temporaries are gone
@@ -107,11 +123,12 @@ def write_located(
     *,
     value: str | None,
     units: str | None,
+    placement: Placement | None = None,
 ) -> LocatedReadings:
     """Locate ``readings`` on ``path`` and stage their files (and the values map)."""
     located = locate_readings(hmap, path, readings.t)
-    write_readings_csv(files.path("readings.csv"), readings, located, hmap)
-    write_readings_geojson(files.path("readings.geojson"), readings, located, hmap)
+    write_readings_csv(files.path("readings.csv"), readings, located)
+    write_readings_geojson(files.path("readings.geojson"), readings, located, placement=placement)
     values = column_values(readings, value) if value is not None else None
     if values is not None and _have_matplotlib("values.png"):
         from hallsnap import plot

@@ -35,8 +35,8 @@ def test_columns_and_their_types_survive(tmp_path: Path, corridor_path: SnappedP
     readings = read_readings_csv(src, time_column="time")
     hmap = toy_map("corridor")
     located = locate_readings(hmap, corridor_path, readings.t)
-    write_readings_csv(tmp_path / "out.csv", readings, located, hmap)
-    write_readings_geojson(tmp_path / "out.geojson", readings, located, hmap)
+    write_readings_csv(tmp_path / "out.csv", readings, located)
+    write_readings_geojson(tmp_path / "out.geojson", readings, located)
     lines = (tmp_path / "out.csv").read_text().splitlines()
     assert lines[0] == (
         "time,count,temp,note,x,x_located,y,hallway_from,hallway_to,offset_m,status"
@@ -119,7 +119,7 @@ def test_the_csv_columns_are_the_located_columns_of_python(
     readings = read_readings_csv(src)
     hmap = toy_map("corridor")
     located = locate_readings(hmap, corridor_path, readings.t)
-    write_readings_csv(tmp_path / "out.csv", readings, located, hmap)
+    write_readings_csv(tmp_path / "out.csv", readings, located)
     with (tmp_path / "out.csv").open() as f:
         rows = list(csv.DictReader(f))
     columns = located.columns()

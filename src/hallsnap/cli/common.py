@@ -50,15 +50,25 @@ def _degrees(text: str) -> float:
     return _number(text, "degrees")
 
 
-def _pose(text: str) -> tuple[float, float, float]:
-    parts = text.split(",")
+def _comma_numbers(text: str, count: int, what: str) -> tuple[float, ...]:
+    """``count`` finite numbers separated by commas, or an error naming ``what``."""
     try:
-        values = tuple(float(p) for p in parts)
+        values = tuple(float(p) for p in text.split(","))
     except ValueError:
         values = ()
-    if len(values) != 3 or not np.isfinite(values).all():
-        raise argparse.ArgumentTypeError(f"expected X,Y,DEG (three numbers), got {text!r}")
-    return values[0], values[1], values[2]
+    if len(values) != count or not np.isfinite(values).all():
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    return values
+
+
+def _pose(text: str) -> tuple[float, float, float]:
+    x, y, deg = _comma_numbers(text, 3, "X,Y,DEG (three numbers)")
+    return x, y, deg
+
+
+def _two_numbers(text: str) -> tuple[float, float]:
+    a, b = _comma_numbers(text, 2, "two numbers A,B")
+    return a, b
 
 
 def _tolerance(text: str) -> float:

@@ -18,6 +18,7 @@ from hallsnap.cli.common import (
     _pose,
     _positive,
     _tolerance,
+    _two_numbers,
 )
 from hallsnap.io.formats import OdometryFormat
 from hallsnap.map_cli import add_map_commands
@@ -69,9 +70,11 @@ def _parser() -> argparse.ArgumentParser:
     snap.add_argument(
         "--save-as",
         action="append",
-        choices=["tum"],
+        choices=["tum", "gpkg"],
         default=[],
-        help="also write the path as TUM (path.tum, for evo_ape tum ...)",
+        help="also write the path as TUM (path.tum, for evo_ape tum ...) or every layer "
+        "as one GeoPackage (path.gpkg: path, intersections, excursions, a point per "
+        "sample, the map, the readings; needs the gis extra); may be repeated",
     )
     where = snap.add_mutually_exclusive_group(required=True)
     where.add_argument(
@@ -100,6 +103,7 @@ def _parser() -> argparse.ArgumentParser:
         help="also locate these timestamped readings (see hallsnap locate)",
     )
     _add_readings_options(snap)
+    _add_placement_options(snap)
     _add_out(snap, "hallsnap-out")
     locate = sub.add_parser(
         "locate", parents=[common], help="put timestamped readings on a snapped path"
@@ -115,6 +119,7 @@ def _parser() -> argparse.ArgumentParser:
         help="the hallway map (default: the one in summary.json beside PATH)",
     )
     _add_readings_options(locate)
+    _add_placement_options(locate)
     _add_out(locate, "hallsnap-out")
     demo = sub.add_parser(
         "demo", parents=[common], help="run the whole job on the bundled office floor"
@@ -254,6 +259,38 @@ def _add_out(p: argparse.ArgumentParser, default: str) -> None:
         default=Path(default),
         metavar="DIR",
         help=f"output folder (default: {default})",
+    )
+
+
+def _add_placement_options(p: argparse.ArgumentParser) -> None:
+    group = p.add_argument_group(
+        "placing the GeoJSON and GeoPackage outputs in the world (default: the map file's "
+        "own CRS, else a local engineering CRS in metres; needs the gis extra)"
+    )
+    group.add_argument(
+        "--geo-origin",
+        type=_two_numbers,
+        metavar="LAT,LON",
+        help="the map frame's origin at this WGS 84 latitude and longitude (degrees; "
+        "write --geo-origin=-33.9,151.2 for a negative one); outputs in longitude and "
+        "latitude (EPSG:4326)",
+    )
+    group.add_argument(
+        "--geo-crs",
+        metavar="CRS",
+        help="outputs in this projected CRS in metres, e.g. EPSG:25832 (default: none)",
+    )
+    group.add_argument(
+        "--geo-offset",
+        type=_two_numbers,
+        metavar="X,Y",
+        help="where the map frame's origin is in --geo-crs, metres (default 0,0)",
+    )
+    group.add_argument(
+        "--geo-rotation",
+        type=_degrees,
+        metavar="DEG",
+        help="the map's +x axis, degrees counter-clockwise from east (default 0)",
     )
 
 

@@ -31,7 +31,9 @@ from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
 from hallsnap.io.formats import read_odometry, read_poses
-from hallsnap.io.maps import read_map, write_map_json
+from hallsnap.io.gis import Placement, PlacementKind
+from hallsnap.io.layers import write_snap_geopackage
+from hallsnap.io.maps import read_map, read_map_placement, write_map_json
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
@@ -136,6 +138,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     if args.excursions == "on":
         _check_excursion_options(args)
     hmap = _map_from_grid(args.map) if args.build_map else _load_map(args.map)
+    placement = _placement(args, None if args.build_map else args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
@@ -162,15 +165,60 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             plot=not args.no_plot,
             calibrated=calibrated,
             ranked=ranked,
+            placement=placement,
         )
         if "tum" in args.save_as:
             write_path_tum(files.path("path.tum"), match.path)
         found = None
         if readings is not None:
             found = write_located(
-                files, hmap, match.path, readings, value=args.value, units=args.units
+                files,
+                hmap,
+                match.path,
+                readings,
+                value=args.value,
+                units=args.units,
+                placement=placement,
+            )
+        if "gpkg" in args.save_as:
+            located = None if found is None else (found.readings, found.located)
+            write_snap_geopackage(
+                files.path("path.gpkg"), hmap, match, placement, readings=located
             )
     return _SnapRun(hmap, match, calibrated, found, files)
+
+
+def _placement(args: argparse.Namespace, map_file: Path | None) -> Placement:
+    """Where the GIS outputs go: the ``--geo-*`` options, else the map file's own CRS."""
+    given = [f"--geo-{k}" for k in ("origin", "crs", "offset", "rotation")]
+    given = [g for g in given if getattr(args, g[2:].replace("-", "_")) is not None]
+    if args.geo_origin is not None and args.geo_crs is not None:
+        raise HallsnapError("--geo-origin and --geo-crs: give one (a place, or a CRS)")
+    if args.geo_offset is not None and args.geo_crs is None:
+        raise HallsnapError("--geo-offset goes with --geo-crs (the CRS it is in)")
+    if given == ["--geo-rotation"]:
+        raise HallsnapError("--geo-rotation goes with --geo-origin or --geo-crs")
+    own = _map_placement(map_file)
+    if given and own.kind is not PlacementKind.LOCAL:
+        raise HallsnapError(
+            f"{given[0]}: the map is in {own.gdal_crs} already; --geo-* place a map "
+            "drawn in a local frame"
+        )
+    rotation = args.geo_rotation or 0.0
+    if args.geo_origin is not None:
+        lat, lon = args.geo_origin
+        return Placement.geographic(lat, lon, rotation_deg=rotation)
+    if args.geo_crs is not None:
+        x, y = args.geo_offset or (0.0, 0.0)
+        return Placement.projected(args.geo_crs, x, y, rotation_deg=rotation)
+    return own
+
+
+def _map_placement(map_file: Path | None) -> Placement:
+    """A map file's own CRS (a bundled map, or none given, is local)."""
+    if map_file is None or not Path(map_file).is_file():
+        return Placement.local()
+    return read_map_placement(map_file)
 
 
 def _map_from_grid(grid_yaml: Path) -> HallwayMap:
@@ -344,10 +392,16 @@ def _describe_calibration(calibrated: Calibrated) -> str:
 
 def _locate(args: argparse.Namespace) -> int:
     path = read_path(args.path)
-    hmap = read_map(args.map if args.map is not None else _map_of(args.path))
+    map_file = args.map if args.map is not None else _map_of(args.path)
+    hmap = read_map(map_file)
     readings = _read_readings(args)
+    placement = _placement(args, map_file)
+    if not any(getattr(args, f"geo_{k}") is not None for k in ("origin", "crs")):
+        placement = _snap_placement(args.path) or placement
     with OutputSet(args.out, owns=LOCATE_FILES) as files:
-        found = write_located(files, hmap, path, readings, value=args.value, units=args.units)
+        found = write_located(
+            files, hmap, path, readings, value=args.value, units=args.units, placement=placement
+        )
     print(_describe_located(hmap, found, args.units))
     print(_wrote(files))
     return 0
@@ -359,6 +413,16 @@ def _read_readings(args: argparse.Namespace) -> Readings:
     if args.value is not None:
         column_values(readings, args.value)
     return readings
+
+
+def _snap_placement(path_csv: Path) -> Placement | None:
+    """The placement the snap recorded in the summary.json beside its path.csv, if any."""
+    summary = Path(path_csv).with_name("summary.json")
+    try:
+        doc = json.loads(summary.read_text(encoding="utf-8"))["placement"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return Placement.from_dict(doc, f"{summary}")
 
 
 def _map_of(path_csv: Path) -> Path:

@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, MapError
 from hallsnap.io.atomic import check_readable, write_atomic
+from hallsnap.io.gis import LOCAL_CRS_WKT, Placement, check_map_crs
 from hallsnap.io.linework import Line, NamedPoint, map_from_lines
 from hallsnap.map import HallwayMap
 
@@ -49,12 +50,14 @@ __all__ = [
     "map_to_geojson",
     "map_to_json",
     "read_map",
+    "read_map_placement",
     "write_map",
     "write_map_geojson",
     "write_map_json",
 ]
 
 FORMAT = "hallsnap.map/1"
+SQLITE_MAGIC = b"SQLite format 3\0"  # a GeoPackage
 IMAGE_MAGIC = (b"\x89PNG", b"P5", b"P2", b"\xff\xd8")
 FROM_GRID = (
     "make one from it with hallsnap map propose --grid {grid} -o points.geojson, then "
@@ -82,6 +85,10 @@ def read_map(path: str | os.PathLike[str]) -> HallwayMap:
     """
     p = check_readable(path, "map")
     data = p.read_bytes()
+    if data.startswith(SQLITE_MAGIC):
+        from hallsnap.io.geopackage import read_map_gpkg
+
+        return read_map_gpkg(p)
     try:
         doc = json.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError as err:
@@ -160,7 +167,39 @@ def _number(value: Any, where: str) -> float:
     return float(value)
 
 
+def read_map_placement(path: str | os.PathLike[str]) -> Placement:
+    """Where a map file says its frame is: the CRS of a GeoJSON or GeoPackage map.
+
+    A map that declares no CRS (hallsnap JSON, most GeoJSON) is in a local frame.
+
+    Raises
+    ------
+    MapError, MissingExtraError
+        As :func:`hallsnap.io.gis.check_map_crs`.
+    """
+    p = check_readable(path, "map")
+    data = p.read_bytes()
+    if data.startswith(SQLITE_MAGIC):
+        from hallsnap.io.geopackage import read_placement_gpkg
+
+        return read_placement_gpkg(p)
+    try:
+        doc = json.loads(data.decode("utf-8-sig"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        return Placement.local()
+    return _geojson_placement(doc, str(p))
+
+
+def _geojson_placement(doc: Any, where: str) -> Placement:
+    crs = doc.get("crs") if isinstance(doc, dict) else None
+    name = (crs.get("properties") or {}).get("name") if isinstance(crs, dict) else None
+    if name is None:
+        return Placement.local()
+    return check_map_crs(str(name), f"{where}: crs")
+
+
 def _from_geojson(doc: dict[str, Any], *, default_name: str) -> HallwayMap:
+    _geojson_placement(doc, "")
     features = _field_list(doc, "features")
     points: list[NamedPoint] = []
     lines: list[Line] = []
@@ -255,7 +294,11 @@ def map_to_json(hmap: HallwayMap) -> dict[str, Any]:
 
 
 def map_to_geojson(hmap: HallwayMap) -> dict[str, Any]:
-    """The map as a GeoJSON FeatureCollection (a dict), coordinates in metres."""
+    """The map as a GeoJSON FeatureCollection (a dict), in metres in the local map frame.
+
+    Its ``crs`` member is :data:`~hallsnap.io.gis.LOCAL_CRS_WKT`, so that GDAL reads
+    the coordinates as metres, not degrees.
+    """
     points = [
         {
             "type": "Feature",
@@ -277,6 +320,7 @@ def map_to_geojson(hmap: HallwayMap) -> dict[str, Any]:
     ]
     return {
         "type": "FeatureCollection",
+        "crs": {"type": "name", "properties": {"name": LOCAL_CRS_WKT}},
         "properties": {"name": hmap.name, "units": "m"},
         "features": points + lines,
     }

@@ -10,7 +10,8 @@ two intersections), ``offset_m`` (from ``hallway_from``) and ``status`` (``ok``,
 empty unless ``ok``, but for ``x`` and ``y`` of a reading taken on an excursion off the
 map).  A located column whose name the input already uses gets the
 suffix ``_located``.  ``readings.geojson`` has one Point per reading with a position, with every
-input column as a property, typed (integers, numbers, or strings; empty is null).
+input column as a property, typed (integers, numbers, or strings; empty is null), in
+the map frame or placed in the world (:mod:`hallsnap.io.gis`).
 
 Examples
 --------
@@ -34,16 +35,17 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.gis import Placement
 from hallsnap.io.text import check_not_binary
 from hallsnap.io.textfmt import format_csv
 from hallsnap.locate import COLUMNS, Located, ReadingStatus
-from hallsnap.map import HallwayMap
 
 __all__ = [
     "Readings",
@@ -209,9 +211,7 @@ def _numbers(values: NDArray[np.float64], decimals: int) -> list[str]:
     return [s if f else "" for s, f in zip(out, finite.tolist(), strict=True)]
 
 
-def write_readings_csv(
-    path: str | os.PathLike[str], readings: Readings, located: Located, hmap: HallwayMap
-) -> None:
+def write_readings_csv(path: str | os.PathLike[str], readings: Readings, located: Located) -> None:
     """Write the readings with their located columns appended."""
     extra = zip(
         _numbers(located.x, 4),
@@ -261,13 +261,20 @@ _FEATURE = (
 
 
 def readings_geojson_lines(
-    readings: Readings, located: Located, hmap: HallwayMap, *, chunk: int = 50_000
+    readings: Readings,
+    located: Located,
+    *,
+    placement: Placement | None = None,
+    chunk: int = 50_000,
 ) -> Iterator[str]:
     """The GeoJSON text of the located readings, ``chunk`` features at a time.
 
-    Every property is encoded once per column and the features are assembled as text,
-    which is many times faster than building a dict per reading.
+    Coordinates are placed by ``placement`` (default: the local map frame, with the
+    ``crs`` member that says so; see :mod:`hallsnap.io.gis`).  Every property is encoded
+    once per column and the features are assembled as text, which is many times faster
+    than building a dict per reading.
     """
+    place = placement or Placement.local()
     rows = np.flatnonzero(located.placed)
     keys = [json.dumps(k) for k in (*readings.header, *_located_header(readings)[2:5])]
     columns = [_json_column([r[k] for r in readings.rows]) for k in range(len(readings.header))]
@@ -275,9 +282,14 @@ def readings_geojson_lines(
     columns += [_json_strings(located.hallway_from.tolist())]
     columns += [_json_strings(located.hallway_to.tolist())]
     columns += [[repr(v) if v == v else "null" for v in offsets]]
-    x = [repr(v) for v in np.round(located.x, 4).tolist()]
-    y = [repr(v) for v in np.round(located.y, 4).tolist()]
-    yield '{"type": "FeatureCollection", "properties": {"units": "m"}, "features": [\n'
+    wx, wy = place.to_world(located.x, located.y)
+    x = [repr(v) for v in np.round(wx, place.decimals).tolist()]
+    y = [repr(v) for v in np.round(wy, place.decimals).tolist()]
+    head: dict[str, Any] = {"type": "FeatureCollection", "name": "readings"}
+    crs = place.geojson_crs()
+    head |= {} if crs is None else {"crs": crs}
+    head |= {"placement": place.as_dict(), "features": []}
+    yield json.dumps(head)[:-2] + "\n"  # the features follow in the open list
     for a in range(0, rows.size, chunk):
         take = rows[a : a + chunk].tolist()
         pairs = [
@@ -291,11 +303,18 @@ def readings_geojson_lines(
 
 
 def write_readings_geojson(
-    path: str | os.PathLike[str], readings: Readings, located: Located, hmap: HallwayMap
+    path: str | os.PathLike[str],
+    readings: Readings,
+    located: Located,
+    *,
+    placement: Placement | None = None,
 ) -> None:
-    """Write the located readings as GeoJSON Points (metres, map frame)."""
+    """Write the located readings as GeoJSON Points, placed by ``placement``.
+
+    The default is the local map frame (metres), with a ``crs`` member that says so.
+    """
     with open_atomic(path) as f:
-        for piece in readings_geojson_lines(readings, located, hmap):
+        for piece in readings_geojson_lines(readings, located, placement=placement):
             f.write(piece.encode())
 
 

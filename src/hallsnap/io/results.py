@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.gis import Placement
 from hallsnap.io.textfmt import write_csv
 from hallsnap.map import HallwayMap
 from hallsnap.noise import noise_of
@@ -164,7 +165,8 @@ def read_path(path: str | os.PathLike[str]) -> SnappedPath:
     """Read a snapped path back: ``path.csv`` and, beside it, ``path.geojson``.
 
     ``path.geojson`` gives the polyline's vertices and their times, so that positions
-    between samples are interpolated along the hallways even at turns, and the time spans
+    between samples are interpolated along the hallways even at turns, and
+    ``excursions.geojson`` (or, in older runs, ``path.geojson`` itself) the time spans
     of excursions off the map (:attr:`SnappedPath.off_map`).  Without it every
     sample is taken as a vertex, which cuts corners by at most a sample's travel.
     Rows with NaN positions (no position there) are allowed.
@@ -176,6 +178,9 @@ def read_path(path: str | os.PathLike[str]) -> SnappedPath:
         ok = np.isfinite(x) & np.isfinite(y)
         return SnappedPath(t, x, y, theta, np.column_stack([x[ok], y[ok]]), t[ok])
     xy, vt, away = _vertices(geo)
+    beside = geo.with_name("excursions.geojson")
+    if beside.is_file():
+        away += _excursion_spans(beside)
     off = np.zeros(t.size, dtype=bool)
     for start, end in away:
         off |= (t >= start) & (t <= end)
@@ -185,27 +190,50 @@ def read_path(path: str | os.PathLike[str]) -> SnappedPath:
 def _vertices(
     geo: pathlib.Path,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], list[tuple[float, float]]]:
-    """The path's vertices and their times, and the time spans of its excursions."""
+    """The path's vertices (map frame) and their times, and the time spans of excursions.
+
+    The excursions are those in the file itself, as hallsnap wrote them before they had
+    a file of their own.  Coordinates placed in the world are taken back to the map
+    frame by the file's ``placement`` (:mod:`hallsnap.io.gis`).
+    """
     try:
         doc = json.loads(geo.read_text(encoding="utf-8"))
         lines = [f for f in doc["features"] if f["geometry"]["type"] == "LineString"]
         line = next(f for f in lines if f["properties"].get("kind", "path") == "path")
         xy = np.asarray(line["geometry"]["coordinates"], dtype=np.float64).reshape(-1, 2)
         vt = np.asarray(line["properties"]["times"], dtype=np.float64)
-        away = [
-            (float(f["properties"]["t_start"]), float(f["properties"]["t_end"]))
-            for f in lines
-            if f["properties"].get("kind") == "excursion"
-        ]
+        away = _spans(lines)
     except (ValueError, KeyError, TypeError, AttributeError, StopIteration) as err:
         raise InputFileError(
             f"{geo}: expected hallsnap's path.geojson (a LineString with 'times')"
         ) from err
+    if "placement" in doc:
+        x, y = Placement.from_dict(doc["placement"], str(geo)).to_map(xy[:, 0], xy[:, 1])
+        xy = np.column_stack([x, y])
     if vt.shape != (xy.shape[0],):
         raise InputFileError(
             f"{geo}: expected one time per vertex, got {vt.size} for {xy.shape[0]}"
         )
     return xy, vt, away
+
+
+def _excursion_spans(geo: pathlib.Path) -> list[tuple[float, float]]:
+    """The time spans of the excursions in hallsnap's ``excursions.geojson``."""
+    try:
+        doc = json.loads(geo.read_text(encoding="utf-8"))
+        return _spans(doc["features"])
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
+        raise InputFileError(
+            f"{geo}: expected hallsnap's excursions.geojson (with t_start, t_end)"
+        ) from err
+
+
+def _spans(features: list[dict[str, Any]]) -> list[tuple[float, float]]:
+    return [
+        (float(f["properties"]["t_start"]), float(f["properties"]["t_end"]))
+        for f in features
+        if f["properties"].get("kind") == "excursion"
+    ]
 
 
 def path_geojson(match: PathMatch) -> dict[str, Any]:
