@@ -27,8 +27,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hallsnap.errors import OdometryError
+from hallsnap.geometry import wrap_angle
 
-__all__ = ["Evaluation", "evaluate", "interpolate_positions"]
+__all__ = ["Evaluation", "evaluate", "interpolate_poses", "interpolate_positions"]
 
 FloatArray = NDArray[np.float64]
 
@@ -181,6 +182,31 @@ def interpolate_positions(
         a, b = np.where(ok[lo], v[lo], 0.0), np.where(ok[hi], v[hi], 0.0)
         out.append(np.where(valid, a + frac * (b - a), np.nan))
     return out[0], out[1]
+
+
+def interpolate_poses(
+    t: FloatArray, x: FloatArray, y: FloatArray, theta: FloatArray, at: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Poses of a path at times ``at``: positions as :func:`interpolate_positions`.
+
+    The heading is interpolated along the shorter way round and wrapped to (-pi, pi];
+    NaN where the position is.
+
+    Examples
+    --------
+    >>> t = np.array([0.0, 1.0])
+    >>> _, _, heading = interpolate_poses(t, np.zeros(2), np.zeros(2),
+    ...                                   np.array([3.0, -3.0]), np.array([0.5]))
+    >>> heading.round(4).tolist()  # through pi, not through 0
+    [3.1416]
+    """
+    ex, ey = interpolate_positions(t, x, y, at)
+    ok = np.isfinite(theta)
+    turned = np.full(t.size, np.nan)
+    turned[ok] = np.unwrap(theta[ok])
+    heading = np.interp(at, t[ok], turned[ok]) if ok.any() else np.full(at.size, np.nan)
+    heading = np.where(np.isfinite(ex), wrap_angle(heading), np.nan)
+    return ex, ey, np.asarray(heading, dtype=np.float64)
 
 
 def _vectors(what: str, *arrays: ArrayLike) -> tuple[FloatArray, ...]:

@@ -76,6 +76,15 @@ def _parser() -> argparse.ArgumentParser:
         "as one GeoPackage (path.gpkg: path, intersections, excursions, a point per "
         "sample, the map, the readings; needs the gis extra); may be repeated",
     )
+    snap.add_argument(
+        "--at-times",
+        type=Path,
+        metavar="POSES",
+        help="write path.tum's poses at this file's timestamps (a ground truth: TUM, "
+        "CSV t,x,y,theta, CARMEN or a ROS bag), interpolated as hallsnap evaluate does, "
+        "so that evo matches every one with its default --t_max_diff; with --save-as tum "
+        "(default: a pose per odometry sample)",
+    )
     where = snap.add_mutually_exclusive_group(required=True)
     where.add_argument(
         "--start",

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from hallsnap.calibrate import Calibrated, Estimate, calibrate
 from hallsnap.cli.common import (
@@ -27,7 +28,7 @@ from hallsnap.cli.common import (
 from hallsnap.cli.parser import BEAM_WIDTH, WINDOW_S, _parser
 from hallsnap.curvature import describe_rate
 from hallsnap.errors import HallsnapError
-from hallsnap.evaluate import evaluate
+from hallsnap.evaluate import evaluate, interpolate_poses
 from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
 from hallsnap.io.formats import read_odometry, read_poses
@@ -37,7 +38,7 @@ from hallsnap.io.maps import read_map, read_map_placement, write_map_json
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
-from hallsnap.io.tum import write_path_tum
+from hallsnap.io.tum import write_path_tum, write_poses_tum
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
 from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
@@ -51,6 +52,7 @@ from hallsnap.outputs import (
     write_noise,
     write_snap,
 )
+from hallsnap.path import SnappedPath
 from hallsnap.pipeline import (
     ExcursionCheck,
     PathMatch,
@@ -139,6 +141,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
         _check_excursion_options(args)
     hmap = _map_from_grid(args.map) if args.build_map else _load_map(args.map)
     placement = _placement(args, None if args.build_map else args.map)
+    at_times = _at_times(args)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
@@ -168,7 +171,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             placement=placement,
         )
         if "tum" in args.save_as:
-            write_path_tum(files.path("path.tum"), match.path)
+            _write_tum(files.path("path.tum"), match.path, at_times)
         found = None
         if readings is not None:
             found = write_located(
@@ -186,6 +189,24 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
                 files.path("path.gpkg"), hmap, match, placement, readings=located
             )
     return _SnapRun(hmap, match, calibrated, found, files)
+
+
+def _at_times(args: argparse.Namespace) -> NDArray[np.float64] | None:
+    """The times ``--at-times`` names, read before anything is snapped or written."""
+    if args.at_times is None:
+        return None
+    if "tum" not in args.save_as:
+        raise HallsnapError("--at-times: goes with --save-as tum (it times path.tum's poses)")
+    return read_poses(args.at_times).t
+
+
+def _write_tum(target: Path, path: SnappedPath, at: NDArray[np.float64] | None) -> None:
+    """``path.tum``: a pose per sample, or the path interpolated at the times ``at``."""
+    if at is None:
+        write_path_tum(target, path)
+        return
+    x, y, theta = interpolate_poses(path.t, path.x, path.y, path.theta, at)
+    write_poses_tum(target, at, x, y, theta)
 
 
 def _placement(args: argparse.Namespace, map_file: Path | None) -> Placement:

@@ -41,7 +41,7 @@ from hallsnap.io.textfmt import CHUNK_ROWS, format_csv
 from hallsnap.odometry import Odometry
 from hallsnap.path import SnappedPath
 
-__all__ = ["read_odometry_tum", "read_poses_tum", "write_path_tum"]
+__all__ = ["read_odometry_tum", "read_poses_tum", "write_path_tum", "write_poses_tum"]
 
 logger = logging.getLogger(__name__)
 
@@ -117,9 +117,27 @@ def write_path_tum(path: str | os.PathLike[str], poses: SnappedPath) -> None:
     0.000000 0.0000 0.0000 0 0 0 0.000000000 1.000000000
     2.000000 2.0000 0.0000 0 0 0 0.707106781 0.707106781
     """
-    t, x, y, theta = (
-        np.asarray(a, dtype=np.float64) for a in (poses.t, poses.x, poses.y, poses.theta)
-    )
+    write_poses_tum(path, poses.t, poses.x, poses.y, poses.theta)
+
+
+def write_poses_tum(
+    path: str | os.PathLike[str],
+    t: NDArray[np.float64],
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    theta: NDArray[np.float64],
+) -> None:
+    """Write planar poses (s, m, m, rad) as a TUM trajectory file, as :func:`write_path_tum`.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "truth.tum"
+    >>> write_poses_tum(p, np.array([1.5, 2.5]), np.array([2.0, 3.0]), np.zeros(2), np.zeros(2))
+    >>> read_poses_tum(p).x.tolist()
+    [2.0, 3.0]
+    """
+    t, x, y, theta = (np.asarray(a, dtype=np.float64) for a in (t, x, y, theta))
     keep = np.isfinite(t) & np.isfinite(x) & np.isfinite(y) & np.isfinite(theta)
     t, x, y, theta = t[keep], x[keep], y[keep], theta[keep]
     zero = np.zeros(t.size)
