@@ -59,6 +59,7 @@ def write_bag(
     topics: dict[str, list[Sample]],
     *,
     extra: tuple[str, ...] = (),
+    receive_t0: float = T0,
 ) -> Path:
     """A bag of ``kind`` ("ros1", "sqlite3", "mcap") with odometry on ``topics``.
 
@@ -78,7 +79,7 @@ def write_bag(
             conn = writer.add_connection(topic, ODOMETRY, typestore=typestore)
             for i, (t, x, y, yaw) in enumerate(rows):
                 data = serialize(message(store, t, x, y, yaw), ODOMETRY)
-                writer.write(conn, int((T0 + i) * 1e9), data)  # receive time differs
+                writer.write(conn, int((receive_t0 + i) * 1e9), data)  # receive time differs
         for topic in extra:
             conn = writer.add_connection(topic, "std_msgs/msg/String", typestore=typestore)
             text = typestore.types["std_msgs/msg/String"](data="hello")
@@ -135,7 +136,8 @@ def test_unknown_and_wrong_topics(tmp_path: Path) -> None:
         read_poses_rosbag(bag, topic="/imu")
     with pytest.raises(
         OdometryError,
-        match=r"topic /chatter: expected nav_msgs/msg/Odometry messages, got std_msgs/msg/String",
+        match=r"topic /chatter: expected nav_msgs/Odometry, tf2_msgs/TFMessage \(/tf\) or "
+        r"geometry_msgs/TwistStamped messages, got std_msgs/msg/String",
     ):
         read_poses_rosbag(bag, topic="/chatter")
 
@@ -143,7 +145,9 @@ def test_unknown_and_wrong_topics(tmp_path: Path) -> None:
 def test_a_bag_without_odometry(tmp_path: Path) -> None:
     bag = write_bag(tmp_path / "b.bag", "ros1", {}, extra=("/chatter",))
     with pytest.raises(
-        OdometryError, match=r"found none \(/chatter \(std_msgs/msg/String\)\); name the topic"
+        OdometryError,
+        match=r"expected a topic of nav_msgs/Odometry, .* found none "
+        r"\(/chatter \(std_msgs/msg/String\)\)",
     ):
         read_poses_rosbag(bag)
 
@@ -165,9 +169,32 @@ def test_a_jump_back_and_unset_stamps_are_refused(tmp_path: Path) -> None:
     bag = write_bag(tmp_path / "b.bag", "ros1", {"/odom": rows})
     with pytest.raises(OdometryError, match=r"topic /odom message 4: time goes back 9\.9 s"):
         read_poses_rosbag(bag)
+
+
+def test_unset_stamps_are_timed_by_the_bag_where_it_has_a_time(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    # every stamp unset: the bag's record times (T0 + i), a warning
     rows = [(0.0, *r[1:]) for r in samples(3)]
     bag = write_bag(tmp_path / "c.bag", "ros1", {"/odom": rows})
-    with pytest.raises(OdometryError, match=r"topic /odom message 1: header stamp is 0 \(unset\)"):
+    with caplog.at_level(logging.WARNING, logger="hallsnap"):
+        poses = read_poses_rosbag(bag)
+    np.testing.assert_allclose(poses.t, [T0, T0 + 1, T0 + 2])
+    assert (
+        "topic /odom: 3 messages with header stamp 0 timed by the bag's record time" in caplog.text
+    )
+    # a simulation's first instant: stamps 0, 1, 2, ... s of sim time, recorded on the
+    # wall clock at T0 + 0, 1, 2, ...: the 0 stays 0 (the others' offset is -T0)
+    rows = [(1.0 * i, *r[1:]) for i, r in enumerate(samples(5))]
+    bag = write_bag(tmp_path / "sim", "sqlite3", {"/odom": rows})
+    poses = read_poses_rosbag(bag)
+    np.testing.assert_allclose(poses.t, [0.0, 1.0, 2.0, 3.0, 4.0], atol=1e-6)
+    # neither clock set: refused
+    bag = write_bag(tmp_path / "none.bag", "ros1", {"/odom": rows[:3]}, receive_t0=0.0)
+    with pytest.raises(
+        OdometryError,
+        match=r"topic /odom message 1: header stamp is 0 \(unset\) and so is the bag's",
+    ):
         read_poses_rosbag(bag)
 
 

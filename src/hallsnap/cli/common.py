@@ -71,6 +71,13 @@ def _two_numbers(text: str) -> tuple[float, float]:
     return a, b
 
 
+def _frames(text: str) -> tuple[str, str]:
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2 or not all(parts):
+        raise argparse.ArgumentTypeError(f"expected PARENT,CHILD (two frame names), got {text!r}")
+    return parts[0], parts[1]
+
+
 def _tolerance(text: str) -> float:
     value = _degrees(text)
     if not 0 <= value < 90:

@@ -13,6 +13,7 @@ from hallsnap.cli.common import (
     _at_least_one,
     _count,
     _degrees,
+    _frames,
     _non_negative,
     _number,
     _pose,
@@ -257,7 +258,16 @@ def _add_format_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
     p.add_argument(
         f"--{prefix}topic",
         metavar="TOPIC",
-        help="the nav_msgs/Odometry topic of a ROS bag (default: its only one)",
+        help="the topic of a ROS bag to read: nav_msgs/Odometry, /tf (tf2_msgs/TFMessage) "
+        "or geometry_msgs/TwistStamped (default: the only Odometry topic, else /tf, else "
+        "the only twist topic)",
+    )
+    p.add_argument(
+        f"--{prefix}tf-frames",
+        type=_frames,
+        metavar="PARENT,CHILD",
+        help="the transform to read from a ROS bag's /tf (with /tf_static), composed "
+        "along the tf tree (default: odom,base_link)",
     )
 
 

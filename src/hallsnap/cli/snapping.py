@@ -91,7 +91,10 @@ def _run(
 ) -> tuple[PathMatch, Calibrated | None]:
     """Snap the log, and with ``--calibrate`` correct its systematic errors and snap again."""
     odometry = read_odometry(
-        odometry_path, format=getattr(args, "format", None), topic=getattr(args, "topic", None)
+        odometry_path,
+        format=getattr(args, "format", None),
+        topic=getattr(args, "topic", None),
+        frames=getattr(args, "tf_frames", None),
     )
     if not np.any(odometry.dm):
         raise HallsnapError(f"{odometry_path}: no forward motion in the log; nothing to snap")
@@ -313,7 +316,10 @@ def _evaluate(args: argparse.Namespace) -> int:
     }
     if args.odometry is not None:
         odometry = read_odometry(
-            args.odometry, format=args.odometry_format, topic=args.odometry_topic
+            args.odometry,
+            format=args.odometry_format,
+            topic=args.odometry_topic,
+            frames=args.odometry_tf_frames,
         )
         x0, y0, heading = _start_pose(args.path, path)
         x, y, _ = odometry.dead_reckon(x0, y0, heading)

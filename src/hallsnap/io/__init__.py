@@ -5,8 +5,9 @@
 - :mod:`hallsnap.io.carmen`: CARMEN robot logs (``ODOM``, ``ROBOTLASER1``, ``FLASER``),
   plain or compressed.
 - :mod:`hallsnap.io.tum`: TUM trajectory files (evo's format), read and written.
-- :mod:`hallsnap.io.rosbag`: ``nav_msgs/Odometry`` from ROS 1 and ROS 2 bags (the ``ros``
-  extra).
+- :mod:`hallsnap.io.rosbag`: odometry from ROS 1 and ROS 2 bags: ``nav_msgs/Odometry``,
+  ``/tf`` or ``geometry_msgs/TwistStamped`` (the ``ros`` extra;
+  :mod:`hallsnap.io.ros_messages` turns transforms and velocities into poses).
 - :mod:`hallsnap.io.formats`: any of the above, told by name and content.
 - :mod:`hallsnap.io.poses`: the pose record the log readers return, and the repair of
   timestamps that jitter backwards.

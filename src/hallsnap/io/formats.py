@@ -6,9 +6,9 @@ r"""Read odometry from any supported file, choosing the reader by name and conte
   ``.tum``, or lines of eight numbers;
 - ``carmen``: CARMEN logs, plain, ``.gz`` or ``.bz2`` (:mod:`hallsnap.io.carmen`);
   ``.log``, ``.clf``, or lines starting with CARMEN message names;
-- ``rosbag``: ``nav_msgs/Odometry`` on a topic of a ROS 1 or ROS 2 bag
-  (:mod:`hallsnap.io.rosbag`); ``.bag``, ``.db3``, ``.mcap``, a folder, or the first bytes
-  of a bag.
+- ``rosbag``: ``nav_msgs/Odometry``, ``/tf`` or ``geometry_msgs/TwistStamped`` on a
+  topic of a ROS 1 or ROS 2 bag (:mod:`hallsnap.io.rosbag`); ``.bag``, ``.db3``, ``.mcap``,
+  a folder, or the first bytes of a bag.
 
 A known extension decides; otherwise (``.txt``, say, or no extension) the first lines do.
 
@@ -112,6 +112,7 @@ def read_odometry(
     *,
     format: OdometryFormat | str | None = None,
     topic: str | None = None,
+    frames: tuple[str, str] | None = None,
 ) -> Odometry:
     """Read odometry increments from a file of any supported format.
 
@@ -122,18 +123,22 @@ def read_odometry(
         ``"csv"``, ``"tum"``, ``"carmen"`` or ``"rosbag"``; by default told from the
         name and content (:func:`detect_format`).
     topic : str, keyword-only, optional
-        The ROS bag topic to read (default: the bag's only ``nav_msgs/Odometry`` topic).
+        The ROS bag topic to read (default: the bag's only ``nav_msgs/Odometry`` topic,
+        else ``/tf``, else its twist topic: :mod:`hallsnap.io.rosbag`).
+    frames : (str, str), keyword-only, optional
+        The parent and child frame to read from a bag's ``/tf`` (default ``odom``,
+        ``base_link``).
 
     Raises
     ------
     InputFileError, OdometryError, MissingExtraError
         As the chosen reader raises them; also an unknown ``format``, a format that
-        cannot be told, or ``topic`` given for a file that is not a ROS bag.
+        cannot be told, or ``topic`` or ``frames`` given for a file that is not a ROS bag.
     """
-    fmt = _choose(path, format, topic)
+    fmt = _choose(path, format, topic, frames)
     if fmt is OdometryFormat.CSV:
         return read_odometry_csv(path)
-    return read_poses(path, format=fmt, topic=topic).to_odometry()
+    return read_poses(path, format=fmt, topic=topic, frames=frames).to_odometry()
 
 
 def read_poses(
@@ -141,6 +146,7 @@ def read_poses(
     *,
     format: OdometryFormat | str | None = None,
     topic: str | None = None,
+    frames: tuple[str, str] | None = None,
 ) -> Poses:
     """Read poses ``t, x, y, theta`` from a file of any supported format.
 
@@ -148,24 +154,29 @@ def read_poses(
     (as ``path.csv`` and the ground truth of the real logs have); its NaN positions are
     kept.  Useful for ground truth and for snapped paths written as TUM.
     """
-    fmt = _choose(path, format, topic)
+    fmt = _choose(path, format, topic, frames)
     if fmt is OdometryFormat.CSV:
         return Poses(*read_path_csv(path))
     if fmt is OdometryFormat.TUM:
         return read_poses_tum(path)
     if fmt is OdometryFormat.CARMEN:
         return read_poses_carmen(path)
-    return read_poses_rosbag(path, topic=topic)
+    return read_poses_rosbag(path, topic=topic, frames=frames)
 
 
 def _choose(
-    path: str | os.PathLike[str], format: OdometryFormat | str | None, topic: str | None
+    path: str | os.PathLike[str],
+    format: OdometryFormat | str | None,
+    topic: str | None,
+    frames: tuple[str, str] | None = None,
 ) -> OdometryFormat:
     fmt = detect_format(path) if format is None else _format(format)
-    if topic is not None and fmt is not OdometryFormat.ROSBAG:
-        raise OdometryError(
-            f"{path}: a topic ({topic}) is only read from ROS bags, but this is {fmt.value}"
-        )
+    if fmt is not OdometryFormat.ROSBAG:
+        for what, given in (("a topic", topic), ("tf frames", frames)):
+            if given is not None:
+                raise OdometryError(
+                    f"{path}: {what} ({given}) is only read from ROS bags, but this is {fmt.value}"
+                )
     return fmt
 
 
