@@ -61,6 +61,8 @@ SNAP_FILES = (
     *LAYER_FILES,
     "path.tum",
     "path.gpkg",
+    "path.bag",
+    "path.mcap",
     "report.png",
     "noise.png",
 )

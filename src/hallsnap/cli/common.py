@@ -18,6 +18,7 @@ DEMO_MISMATCH = 3
 
 
 BUNDLED = ("office", "grid8", "corridors")
+SAVE_AS = {"tum": "path.tum", "gpkg": "path.gpkg", "ros1": "path.bag", "ros2": "path.mcap"}
 BUILT_MAP = "built_map.json"  # snap --build-map: the map made from the grid, in --out
 
 

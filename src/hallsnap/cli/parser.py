@@ -10,6 +10,7 @@ from hallsnap import __version__
 from hallsnap.cli.common import (
     BUNDLED,
     NOISE_OPTIONS,
+    SAVE_AS,
     _at_least_one,
     _count,
     _degrees,
@@ -71,11 +72,13 @@ def _parser() -> argparse.ArgumentParser:
     snap.add_argument(
         "--save-as",
         action="append",
-        choices=["tum", "gpkg"],
+        choices=list(SAVE_AS),
         default=[],
-        help="also write the path as TUM (path.tum, for evo_ape tum ...) or every layer "
-        "as one GeoPackage (path.gpkg: path, intersections, excursions, a point per "
-        "sample, the map, the readings; needs the gis extra); may be repeated",
+        help="also write the path as TUM (path.tum, for evo_ape tum ...), every layer as "
+        "one GeoPackage (gpkg: path.gpkg: path, intersections, excursions, a point per "
+        "sample, the map, the readings; needs the gis extra), or a ROS bag of "
+        "nav_msgs/Path and a geometry_msgs/PoseStamped per sample in the map frame (ros1: "
+        "path.bag; ros2: path.mcap; needs the ros extra); may be repeated",
     )
     snap.add_argument(
         "--at-times",

@@ -21,6 +21,7 @@ from hallsnap.cli.common import (
     AUTO,
     BUILT_MAP,
     DEMO_MISMATCH,
+    SAVE_AS,
     _load_map,
     _plots_available,
     _wrote,
@@ -38,6 +39,7 @@ from hallsnap.io.maps import read_map, read_map_placement, write_map_json
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
+from hallsnap.io.ros_write import write_path_bag
 from hallsnap.io.tum import write_path_tum, write_poses_tum
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
@@ -186,6 +188,9 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
                 units=args.units,
                 placement=placement,
             )
+        for ros in (1, 2):
+            if f"ros{ros}" in args.save_as:
+                write_path_bag(files.path(SAVE_AS[f"ros{ros}"]), match.path, ros=ros)
         if "gpkg" in args.save_as:
             located = None if found is None else (found.readings, found.located)
             write_snap_geopackage(

@@ -9,6 +9,11 @@
   ``/tf`` or ``geometry_msgs/TwistStamped`` (the ``ros`` extra;
   :mod:`hallsnap.io.ros_messages` turns transforms and velocities into poses).
 - :mod:`hallsnap.io.formats`: any of the above, told by name and content.
+- :mod:`hallsnap.io.ros_write`: a snapped path as a ROS 1 or ROS 2 bag (``nav_msgs/Path``
+  and a ``geometry_msgs/PoseStamped`` per sample).
+- :mod:`hallsnap.io.gis`, :mod:`hallsnap.io.layers`, :mod:`hallsnap.io.geopackage`: GIS
+  outputs with their CRS (GeoJSON per kind, GeoPackage), maps drawn in a GIS
+  (:mod:`hallsnap.io.linework`).
 - :mod:`hallsnap.io.poses`: the pose record the log readers return, and the repair of
   timestamps that jitter backwards.
 - :mod:`hallsnap.io.results`: a snap's ``summary.json``, ``path.csv`` and ``path.geojson``;
