@@ -10,8 +10,11 @@
   corrections the snap needed (``null`` for an excursion, which was not matched to a
   hallway).
 - ``path.csv``: ``t,x,y,theta``, one row per odometry sample (metres, radians).
-- ``path.geojson``: the path as a LineString (metres in the map frame, with the time of
-  each vertex) and the intersections passed as Points.
+- :func:`path_geojson`: the path as a LineString (metres in the map frame, with the time
+  of each vertex), the intersections passed as Points and the excursions as
+  LineStrings, in one FeatureCollection; :mod:`hallsnap.io.layers` writes it as a file
+  per kind (``path.geojson``, ``intersections.geojson``, ``excursions.geojson``), which
+  :func:`read_path` reads back.
 """
 
 from __future__ import annotations
