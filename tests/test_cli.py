@@ -790,3 +790,29 @@ def test_map_commands_run_from_the_main_command_line(
         == 2
     )
     assert "map YAML file not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("kind", "package", "extra"), [("gpkg", "pyogrio", "gis"), ("ros2", "rosbags", "ros")]
+)
+def test_an_output_without_its_package_is_refused_before_the_snap(
+    grid_files: tuple[Path, Path],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    kind: str,
+    package: str,
+    extra: str,
+) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == package else real(name, *a)
+    )
+    out = tmp_path / "out"
+    argv = ["snap", *map(str, grid_files), "--start", "00", "--save-as", kind, "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: --save-as {kind} needs {package}: pip install 'hallsnap[{extra}]'\n"
+    assert not out.exists()

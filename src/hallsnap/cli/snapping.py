@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import importlib.util
 import json
 import sys
 from collections.abc import Sequence
@@ -28,7 +29,7 @@ from hallsnap.cli.common import (
 )
 from hallsnap.cli.parser import BEAM_WIDTH, WINDOW_S, _parser
 from hallsnap.curvature import describe_rate
-from hallsnap.errors import HallsnapError
+from hallsnap.errors import HallsnapError, MissingExtraError
 from hallsnap.evaluate import evaluate, interpolate_poses
 from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
@@ -147,6 +148,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     hmap = _map_from_grid(args.map) if args.build_map else _load_map(args.map)
     placement = _placement(args, None if args.build_map else args.map)
     at_times = _at_times(args)
+    _check_extras(args.save_as)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
@@ -197,6 +199,17 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
                 files.path("path.gpkg"), hmap, match, placement, readings=located
             )
     return _SnapRun(hmap, match, calibrated, found, files)
+
+
+def _check_extras(save_as: Sequence[str]) -> None:
+    """Refuse, before the snap, an output whose package is not installed."""
+    needs = {"gpkg": ("pyogrio", "gis"), "ros1": ("rosbags", "ros"), "ros2": ("rosbags", "ros")}
+    for kind in save_as:
+        if kind in needs and importlib.util.find_spec(needs[kind][0]) is None:
+            package, extra = needs[kind]
+            raise MissingExtraError(
+                f"--save-as {kind} needs {package}: pip install 'hallsnap[{extra}]'"
+            )
 
 
 def _at_times(args: argparse.Namespace) -> NDArray[np.float64] | None:
