@@ -314,3 +314,19 @@ def test_an_image_given_as_a_map_says_how_to_make_a_map(tmp_path: Path) -> None:
     p.write_bytes(b"P5\n2 2\n255\n\x00\xff\xfe\x00")
     with pytest.raises(MapError, match="an image, not a hallway map; give its ROS map_server"):
         read_map(p)
+
+
+def test_a_line_that_crosses_itself_is_noded_there(tmp_path: Path) -> None:
+    # a loop drawn as one line: east, north, west, then south through its own first leg
+    coords = [[0, 5], [10, 5], [10, 10], [5, 10], [5, 0]]
+    p = tmp_path / "m.geojson"
+    p.write_text(
+        json.dumps({"type": "FeatureCollection", "features": [feature("LineString", coords)]})
+    )
+    hmap = read_map(p)
+    at = {tuple(np.round(v, 6)): i for i, v in enumerate(hmap.xy_m.tolist())}
+    degree = np.bincount(hmap.hallways.ravel(), minlength=len(hmap))
+    assert degree[at[(5.0, 5.0)]] == 4  # the crossing is an intersection
+    from hallsnap.floorplan import check_map
+
+    assert not [line for line in check_map(hmap) if "cross" in line]

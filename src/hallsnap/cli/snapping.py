@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
-import importlib.util
 import json
 import sys
 from collections.abc import Sequence
@@ -15,33 +14,33 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
 from hallsnap.calibrate import Calibrated, Estimate, calibrate
 from hallsnap.cli.common import (
     AUTO,
-    BUILT_MAP,
     DEMO_MISMATCH,
-    SAVE_AS,
     _load_map,
     _plots_available,
     _wrote,
 )
+from hallsnap.cli.interop import (
+    locate_placement,
+    map_from_grid,
+    read_extras,
+    write_built_map,
+    write_extras,
+)
 from hallsnap.cli.parser import BEAM_WIDTH, WINDOW_S, _parser
 from hallsnap.curvature import describe_rate
-from hallsnap.errors import HallsnapError, MissingExtraError
-from hallsnap.evaluate import evaluate, interpolate_poses
+from hallsnap.errors import HallsnapError
+from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
 from hallsnap.io.formats import read_odometry, read_poses
-from hallsnap.io.gis import Placement, PlacementKind
-from hallsnap.io.layers import write_snap_geopackage
-from hallsnap.io.maps import read_map, read_map_placement, write_map_json
+from hallsnap.io.maps import read_map
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
-from hallsnap.io.ros_write import write_path_bag
-from hallsnap.io.tum import write_path_tum, write_poses_tum
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
 from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
@@ -55,7 +54,6 @@ from hallsnap.outputs import (
     write_noise,
     write_snap,
 )
-from hallsnap.path import SnappedPath
 from hallsnap.pipeline import (
     ExcursionCheck,
     PathMatch,
@@ -145,10 +143,8 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
     if args.excursions == "on":
         _check_excursion_options(args)
-    hmap = _map_from_grid(args.map) if args.build_map else _load_map(args.map)
-    placement = _placement(args, None if args.build_map else args.map)
-    at_times = _at_times(args)
-    _check_extras(args.save_as)
+    hmap = map_from_grid(args.map) if args.build_map else _load_map(args.map)
+    extras = read_extras(args, None if args.build_map else args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
@@ -163,10 +159,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             beam_width=max(20, 4 * args.alternatives, args.beam_width),
         )
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
-        map_file = args.map
-        if args.build_map:
-            write_map_json(files.path(BUILT_MAP), hmap)
-            map_file = files.folder / BUILT_MAP
+        map_file = write_built_map(files, hmap) if args.build_map else args.map
         write_snap(
             files,
             hmap,
@@ -175,10 +168,8 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             plot=not args.no_plot,
             calibrated=calibrated,
             ranked=ranked,
-            placement=placement,
+            placement=extras.placement,
         )
-        if "tum" in args.save_as:
-            _write_tum(files.path("path.tum"), match.path, at_times)
         found = None
         if readings is not None:
             found = write_located(
@@ -188,91 +179,10 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
                 readings,
                 value=args.value,
                 units=args.units,
-                placement=placement,
+                placement=extras.placement,
             )
-        for ros in (1, 2):
-            if f"ros{ros}" in args.save_as:
-                write_path_bag(files.path(SAVE_AS[f"ros{ros}"]), match.path, ros=ros)
-        if "gpkg" in args.save_as:
-            located = None if found is None else (found.readings, found.located)
-            write_snap_geopackage(
-                files.path("path.gpkg"), hmap, match, placement, readings=located
-            )
+        write_extras(files, hmap, match, found, extras)
     return _SnapRun(hmap, match, calibrated, found, files)
-
-
-def _check_extras(save_as: Sequence[str]) -> None:
-    """Refuse, before the snap, an output whose package is not installed."""
-    needs = {"gpkg": ("pyogrio", "gis"), "ros1": ("rosbags", "ros"), "ros2": ("rosbags", "ros")}
-    for kind in save_as:
-        if kind in needs and importlib.util.find_spec(needs[kind][0]) is None:
-            package, extra = needs[kind]
-            raise MissingExtraError(
-                f"--save-as {kind} needs {package}: pip install 'hallsnap[{extra}]'"
-            )
-
-
-def _at_times(args: argparse.Namespace) -> NDArray[np.float64] | None:
-    """The times ``--at-times`` names, read before anything is snapped or written."""
-    if args.at_times is None:
-        return None
-    if "tum" not in args.save_as:
-        raise HallsnapError("--at-times: goes with --save-as tum (it times path.tum's poses)")
-    return read_poses(args.at_times).t
-
-
-def _write_tum(target: Path, path: SnappedPath, at: NDArray[np.float64] | None) -> None:
-    """``path.tum``: a pose per sample, or the path interpolated at the times ``at``."""
-    if at is None:
-        write_path_tum(target, path)
-        return
-    x, y, theta = interpolate_poses(path.t, path.x, path.y, path.theta, at)
-    write_poses_tum(target, at, x, y, theta)
-
-
-def _placement(args: argparse.Namespace, map_file: Path | None) -> Placement:
-    """Where the GIS outputs go: the ``--geo-*`` options, else the map file's own CRS."""
-    given = [f"--geo-{k}" for k in ("origin", "crs", "offset", "rotation")]
-    given = [g for g in given if getattr(args, g[2:].replace("-", "_")) is not None]
-    if args.geo_origin is not None and args.geo_crs is not None:
-        raise HallsnapError("--geo-origin and --geo-crs: give one (a place, or a CRS)")
-    if args.geo_offset is not None and args.geo_crs is None:
-        raise HallsnapError("--geo-offset goes with --geo-crs (the CRS it is in)")
-    if given == ["--geo-rotation"]:
-        raise HallsnapError("--geo-rotation goes with --geo-origin or --geo-crs")
-    own = _map_placement(map_file)
-    if given and own.kind is not PlacementKind.LOCAL:
-        raise HallsnapError(
-            f"{given[0]}: the map is in {own.gdal_crs} already; --geo-* place a map "
-            "drawn in a local frame"
-        )
-    rotation = args.geo_rotation or 0.0
-    if args.geo_origin is not None:
-        lat, lon = args.geo_origin
-        return Placement.geographic(lat, lon, rotation_deg=rotation)
-    if args.geo_crs is not None:
-        x, y = args.geo_offset or (0.0, 0.0)
-        return Placement.projected(args.geo_crs, x, y, rotation_deg=rotation)
-    return own
-
-
-def _map_placement(map_file: Path | None) -> Placement:
-    """A map file's own CRS (a bundled map, or none given, is local)."""
-    if map_file is None or not Path(map_file).is_file():
-        return Placement.local()
-    return read_map_placement(map_file)
-
-
-def _map_from_grid(grid_yaml: Path) -> HallwayMap:
-    """``--build-map``: the hallway map ``map build`` makes with the points ``map propose`` finds.
-
-    Both with their default tuning; the result is saved beside the outputs, to check
-    with ``hallsnap map show`` and to edit.
-    """
-    from hallsnap.floorplan import build_map, propose_points, read_occupancy
-
-    grid = read_occupancy(grid_yaml)
-    return build_map(propose_points(grid), grid, name=Path(grid_yaml).stem)
 
 
 def _check_excursion_options(args: argparse.Namespace) -> None:
@@ -440,9 +350,7 @@ def _locate(args: argparse.Namespace) -> int:
     map_file = args.map if args.map is not None else _map_of(args.path)
     hmap = read_map(map_file)
     readings = _read_readings(args)
-    placement = _placement(args, map_file)
-    if not any(getattr(args, f"geo_{k}") is not None for k in ("origin", "crs")):
-        placement = _snap_placement(args.path) or placement
+    placement = locate_placement(args, map_file)
     with OutputSet(args.out, owns=LOCATE_FILES) as files:
         found = write_located(
             files, hmap, path, readings, value=args.value, units=args.units, placement=placement
@@ -458,16 +366,6 @@ def _read_readings(args: argparse.Namespace) -> Readings:
     if args.value is not None:
         column_values(readings, args.value)
     return readings
-
-
-def _snap_placement(path_csv: Path) -> Placement | None:
-    """The placement the snap recorded in the summary.json beside its path.csv, if any."""
-    summary = Path(path_csv).with_name("summary.json")
-    try:
-        doc = json.loads(summary.read_text(encoding="utf-8"))["placement"]
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
-    return Placement.from_dict(doc, f"{summary}")
 
 
 def _map_of(path_csv: Path) -> Path:

@@ -8,10 +8,10 @@ not share a vertex.  :func:`map_from_lines` turns that into a
 
 1. Each line's ends named by ``from``/``to`` take those points' positions; vertices closer
    than the tolerance to the one before are dropped.
-2. **Noding** (with shapely): every line is cut where another line crosses it, where a
-   vertex of another line or a marked point lies within the tolerance of it (a T, or a
-   line drawn through an intersection), so that junctions need not be drawn as shared
-   vertices.
+2. **Noding** (with shapely): every line is cut where another line crosses it (or it
+   crosses itself), where a vertex of another line or a marked point lies within the
+   tolerance of it (a T, or a line drawn through an intersection), so that junctions need
+   not be drawn as shared vertices.
 3. **Each vertex a node**: every remaining vertex becomes an intersection, joined to the
    next by a straight hallway.  A bend smaller than the straight-through tolerance of
    the search (``--straight-tolerance``, 10 degrees) is passed straight through when
@@ -56,6 +56,7 @@ from scipy.sparse.csgraph import connected_components  # type: ignore[import-unt
 from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
 from hallsnap.errors import MapError
+from hallsnap.geometry import nearest_on_segments
 from hallsnap.map import HallwayMap
 
 __all__ = ["MATCH_TOLERANCE_M", "Line", "NamedPoint", "map_from_lines"]
@@ -171,21 +172,44 @@ def _cut_line(
     """Line ``k``'s vertices in order, with the cuts other lines and marks make in it."""
     line = geoms[k]
     near = [int(j) for j in tree.query(line, predicate="dwithin", distance=tolerance_m) if j != k]
-    cuts = [_crossings(line, geoms[near])] if near else []
+    cuts = [_self_crossings(line)]
+    if near:
+        cuts.append(_crossings(line, geoms[near]))
     others = [marks, *(vertices[j] for j in near)]
     candidates = np.concatenate(others) if others else np.zeros(0, dtype=object)
     cuts.append(candidates[shapely.dwithin(line, candidates, tolerance_m)])
-    cut_points = np.concatenate(cuts)
     own = shapely.get_coordinates(line)
     along_own = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(own, axis=0).T))])
-    along_cut = shapely.line_locate_point(line, cut_points)
-    cut_xy = shapely.get_coordinates(shapely.line_interpolate_point(line, along_cut))
+    along_cut, cut_xy = _on_line(
+        own, along_own, shapely.get_coordinates(np.concatenate(cuts)), tolerance_m
+    )
     along = np.concatenate([along_own, along_cut])
-    xy = np.vstack([own, cut_xy.reshape(-1, 2)])
+    xy = np.vstack([own, cut_xy])
     fixed = np.concatenate([np.zeros(own.shape[0], bool), np.ones(along_cut.size, bool)])
     fixed[[0, own.shape[0] - 1]] = True
     order = np.argsort(along, kind="stable")
     return _simplified(xy[order], fixed[order], tolerance_m)
+
+
+def _on_line(
+    own: FloatArray, along_own: FloatArray, points: FloatArray, tolerance_m: float
+) -> tuple[FloatArray, FloatArray]:
+    """Each point projected onto every piece of the line it lies within the tolerance of.
+
+    A point on two pieces (a line that crosses itself there) is placed on both.
+
+    Returns
+    -------
+    along : ndarray, shape (k,)
+        Distance along the line of each placement.
+    xy : ndarray, shape (k, 2)
+    """
+    a, b = own[:-1], own[1:]
+    gap, nearest = nearest_on_segments(points.reshape(-1, 1, 2), a, b)
+    p, piece = np.nonzero(gap <= tolerance_m)
+    xy = nearest[p, piece]
+    along = along_own[piece] + np.hypot(*(xy - a[piece]).T)
+    return along, xy.reshape(-1, 2)
 
 
 def _crossings(line: shapely.LineString, others: NDArray[np.object_]) -> NDArray[np.object_]:
@@ -196,6 +220,14 @@ def _crossings(line: shapely.LineString, others: NDArray[np.object_]) -> NDArray
     shared = meet[kinds == shapely.GeometryType.LINESTRING]
     ends = _points(shapely.get_coordinates(shapely.boundary(shared)))
     return np.concatenate([points, ends])
+
+
+def _self_crossings(line: shapely.LineString) -> NDArray[np.object_]:
+    """Where a line crosses itself (the ends of the pieces it is noded into)."""
+    if shapely.is_simple(line):
+        return np.zeros(0, dtype=object)
+    pieces = shapely.get_parts(shapely.node(line))
+    return _points(shapely.get_coordinates(shapely.boundary(pieces)))
 
 
 def _points(xy: FloatArray) -> NDArray[np.object_]:
