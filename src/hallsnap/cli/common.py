@@ -18,6 +18,8 @@ DEMO_MISMATCH = 3
 
 
 BUNDLED = ("office", "grid8", "corridors")
+SAVE_AS = {"tum": "path.tum", "gpkg": "path.gpkg", "ros1": "path.bag", "ros2": "path.mcap"}
+BUILT_MAP = "built_map.json"  # snap --build-map: the map made from the grid, in --out
 
 
 NOISE_OPTIONS = (
@@ -49,15 +51,32 @@ def _degrees(text: str) -> float:
     return _number(text, "degrees")
 
 
-def _pose(text: str) -> tuple[float, float, float]:
-    parts = text.split(",")
+def _comma_numbers(text: str, count: int, what: str) -> tuple[float, ...]:
+    """``count`` finite numbers separated by commas, or an error naming ``what``."""
     try:
-        values = tuple(float(p) for p in parts)
+        values = tuple(float(p) for p in text.split(","))
     except ValueError:
         values = ()
-    if len(values) != 3 or not np.isfinite(values).all():
-        raise argparse.ArgumentTypeError(f"expected X,Y,DEG (three numbers), got {text!r}")
-    return values[0], values[1], values[2]
+    if len(values) != count or not np.isfinite(values).all():
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    return values
+
+
+def _pose(text: str) -> tuple[float, float, float]:
+    x, y, deg = _comma_numbers(text, 3, "X,Y,DEG (three numbers)")
+    return x, y, deg
+
+
+def _two_numbers(text: str) -> tuple[float, float]:
+    a, b = _comma_numbers(text, 2, "two numbers A,B")
+    return a, b
+
+
+def _frames(text: str) -> tuple[str, str]:
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2 or not all(parts):
+        raise argparse.ArgumentTypeError(f"expected PARENT,CHILD (two frame names), got {text!r}")
+    return parts[0], parts[1]
 
 
 def _tolerance(text: str) -> float:

@@ -10,14 +10,17 @@ from hallsnap import __version__
 from hallsnap.cli.common import (
     BUNDLED,
     NOISE_OPTIONS,
+    SAVE_AS,
     _at_least_one,
     _count,
     _degrees,
+    _frames,
     _non_negative,
     _number,
     _pose,
     _positive,
     _tolerance,
+    _two_numbers,
 )
 from hallsnap.io.formats import OdometryFormat
 from hallsnap.map_cli import add_map_commands
@@ -47,7 +50,19 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     snap = sub.add_parser("snap", parents=[common], help="snap an odometry log onto a hallway map")
-    snap.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+    snap.add_argument(
+        "map",
+        type=Path,
+        help="hallway map (hallsnap JSON, GeoJSON or GeoPackage); with --build-map, "
+        "a ROS map_server YAML occupancy grid",
+    )
+    snap.add_argument(
+        "--build-map",
+        action="store_true",
+        help="MAP is a ROS map_server YAML: make the hallway map from it as map propose "
+        "and map build do (default tuning), snap onto it and save it as "
+        "built_map.json in --out",
+    )
     snap.add_argument(
         "odometry",
         type=Path,
@@ -57,9 +72,22 @@ def _parser() -> argparse.ArgumentParser:
     snap.add_argument(
         "--save-as",
         action="append",
-        choices=["tum"],
+        choices=list(SAVE_AS),
         default=[],
-        help="also write the path as TUM (path.tum, for evo_ape tum ...)",
+        help="also write the path as TUM (path.tum, for evo_ape tum ...), every layer as "
+        "one GeoPackage (gpkg: path.gpkg: path, intersections, excursions, a point per "
+        "sample, the map, the readings; needs the gis extra), or a ROS bag of "
+        "nav_msgs/Path and a geometry_msgs/PoseStamped per sample in the map frame (ros1: "
+        "path.bag; ros2: path.mcap; needs the ros extra); may be repeated",
+    )
+    snap.add_argument(
+        "--at-times",
+        type=Path,
+        metavar="POSES",
+        help="write path.tum's poses at this file's timestamps (a ground truth: TUM, "
+        "CSV t,x,y,theta, CARMEN or a ROS bag), interpolated as hallsnap evaluate does, "
+        "so that evo matches every one with its default --t_max_diff; with --save-as tum "
+        "(default: a pose per odometry sample)",
     )
     where = snap.add_mutually_exclusive_group(required=True)
     where.add_argument(
@@ -88,6 +116,7 @@ def _parser() -> argparse.ArgumentParser:
         help="also locate these timestamped readings (see hallsnap locate)",
     )
     _add_readings_options(snap)
+    _add_placement_options(snap)
     _add_out(snap, "hallsnap-out")
     locate = sub.add_parser(
         "locate", parents=[common], help="put timestamped readings on a snapped path"
@@ -103,6 +132,7 @@ def _parser() -> argparse.ArgumentParser:
         help="the hallway map (default: the one in summary.json beside PATH)",
     )
     _add_readings_options(locate)
+    _add_placement_options(locate)
     _add_out(locate, "hallsnap-out")
     demo = sub.add_parser(
         "demo", parents=[common], help="run the whole job on the bundled office floor"
@@ -137,7 +167,7 @@ def _parser() -> argparse.ArgumentParser:
         "--out",
         type=Path,
         metavar="DIR",
-        help="where evaluation.json and evaluation.png go (default: PATH's folder)",
+        help="where evaluation.json, errors.csv and evaluation.png go (default: PATH's folder)",
     )
     noise = sub.add_parser(
         "noise", parents=[common], help="draw the corrections of a finished run (noise.png)"
@@ -231,7 +261,16 @@ def _add_format_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
     p.add_argument(
         f"--{prefix}topic",
         metavar="TOPIC",
-        help="the nav_msgs/Odometry topic of a ROS bag (default: its only one)",
+        help="the topic of a ROS bag to read: nav_msgs/Odometry, /tf (tf2_msgs/TFMessage) "
+        "or geometry_msgs/TwistStamped (default: the only Odometry topic, else /tf, else "
+        "the only twist topic)",
+    )
+    p.add_argument(
+        f"--{prefix}tf-frames",
+        type=_frames,
+        metavar="PARENT,CHILD",
+        help="the transform to read from a ROS bag's /tf (with /tf_static), composed "
+        "along the tf tree (default: odom,base_link)",
     )
 
 
@@ -242,6 +281,38 @@ def _add_out(p: argparse.ArgumentParser, default: str) -> None:
         default=Path(default),
         metavar="DIR",
         help=f"output folder (default: {default})",
+    )
+
+
+def _add_placement_options(p: argparse.ArgumentParser) -> None:
+    group = p.add_argument_group(
+        "placing the GeoJSON and GeoPackage outputs in the world (default: the map file's "
+        "own CRS, else a local engineering CRS in metres; needs the gis extra)"
+    )
+    group.add_argument(
+        "--geo-origin",
+        type=_two_numbers,
+        metavar="LAT,LON",
+        help="the map frame's origin at this WGS 84 latitude and longitude (degrees; "
+        "write --geo-origin=-33.9,151.2 for a negative one); outputs in longitude and "
+        "latitude (EPSG:4326)",
+    )
+    group.add_argument(
+        "--geo-crs",
+        metavar="CRS",
+        help="outputs in this projected CRS in metres, e.g. EPSG:25832 (default: none)",
+    )
+    group.add_argument(
+        "--geo-offset",
+        type=_two_numbers,
+        metavar="X,Y",
+        help="where the map frame's origin is in --geo-crs, metres (default 0,0)",
+    )
+    group.add_argument(
+        "--geo-rotation",
+        type=_degrees,
+        metavar="DEG",
+        help="the map's +x axis, degrees counter-clockwise from east (default 0)",
     )
 
 

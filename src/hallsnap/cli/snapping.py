@@ -23,17 +23,24 @@ from hallsnap.cli.common import (
     _plots_available,
     _wrote,
 )
+from hallsnap.cli.interop import (
+    locate_placement,
+    map_from_grid,
+    read_extras,
+    write_built_map,
+    write_extras,
+)
 from hallsnap.cli.parser import BEAM_WIDTH, WINDOW_S, _parser
 from hallsnap.curvature import describe_rate
 from hallsnap.errors import HallsnapError
 from hallsnap.evaluate import evaluate
 from hallsnap.io.atomic import OutputSet, check_readable
+from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
 from hallsnap.io.formats import read_odometry, read_poses
 from hallsnap.io.maps import read_map
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
-from hallsnap.io.tum import write_path_tum
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
 from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
@@ -85,7 +92,10 @@ def _run(
 ) -> tuple[PathMatch, Calibrated | None]:
     """Snap the log, and with ``--calibrate`` correct its systematic errors and snap again."""
     odometry = read_odometry(
-        odometry_path, format=getattr(args, "format", None), topic=getattr(args, "topic", None)
+        odometry_path,
+        format=getattr(args, "format", None),
+        topic=getattr(args, "topic", None),
+        frames=getattr(args, "tf_frames", None),
     )
     if not np.any(odometry.dm):
         raise HallsnapError(f"{odometry_path}: no forward motion in the log; nothing to snap")
@@ -133,7 +143,8 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     """Read every input (so that bad input writes nothing), snap, write the outputs."""
     if args.excursions == "on":
         _check_excursion_options(args)
-    hmap = _load_map(args.map)
+    hmap = map_from_grid(args.map) if args.build_map else _load_map(args.map)
+    extras = read_extras(args, None if args.build_map else args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
@@ -148,22 +159,29 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
             beam_width=max(20, 4 * args.alternatives, args.beam_width),
         )
     with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
+        map_file = write_built_map(files, hmap) if args.build_map else args.map
         write_snap(
             files,
             hmap,
             match,
-            args.map,
+            map_file,
             plot=not args.no_plot,
             calibrated=calibrated,
             ranked=ranked,
+            placement=extras.placement,
         )
-        if "tum" in args.save_as:
-            write_path_tum(files.path("path.tum"), match.path)
         found = None
         if readings is not None:
             found = write_located(
-                files, hmap, match.path, readings, value=args.value, units=args.units
+                files,
+                hmap,
+                match.path,
+                readings,
+                value=args.value,
+                units=args.units,
+                placement=extras.placement,
             )
+        write_extras(files, hmap, match, found, extras)
     return _SnapRun(hmap, match, calibrated, found, files)
 
 
@@ -226,17 +244,21 @@ def _evaluate(args: argparse.Namespace) -> int:
     }
     if args.odometry is not None:
         odometry = read_odometry(
-            args.odometry, format=args.odometry_format, topic=args.odometry_topic
+            args.odometry,
+            format=args.odometry_format,
+            topic=args.odometry_topic,
+            frames=args.odometry_tf_frames,
         )
         x0, y0, heading = _start_pose(args.path, path)
         x, y, _ = odometry.dead_reckon(x0, y0, heading)
-        found["dead reckoning"] = evaluate(
+        found["dead_reckoning"] = evaluate(
             odometry.t, x, y, truth.t, truth.x, truth.y, max_error_m=args.max_error
         )
     out = args.out if args.out is not None else args.path.parent
     with OutputSet(out) as files:
-        document = {k: v.as_dict() for k, v in found.items()}
+        document = evaluation_dict(found)
         files.path("evaluation.json").write_text(json.dumps(document, indent=1) + "\n")
+        write_errors_csv(files.path("errors.csv"), truth.t, truth.x, truth.y, found)
         if _plots_available():
             from hallsnap import plot_eval
 
@@ -325,10 +347,14 @@ def _describe_calibration(calibrated: Calibrated) -> str:
 
 def _locate(args: argparse.Namespace) -> int:
     path = read_path(args.path)
-    hmap = read_map(args.map if args.map is not None else _map_of(args.path))
+    map_file = args.map if args.map is not None else _map_of(args.path)
+    hmap = read_map(map_file)
     readings = _read_readings(args)
+    placement = locate_placement(args, map_file)
     with OutputSet(args.out, owns=LOCATE_FILES) as files:
-        found = write_located(files, hmap, path, readings, value=args.value, units=args.units)
+        found = write_located(
+            files, hmap, path, readings, value=args.value, units=args.units, placement=placement
+        )
     print(_describe_located(hmap, found, args.units))
     print(_wrote(files))
     return 0
@@ -408,12 +434,11 @@ def _describe_located(hmap: HallwayMap, found: LocatedReadings, units: str | Non
     if not use.any():
         return text + f"\n{found.value}: no located values"
     k = int(np.flatnonzero(use)[np.argmin(found.values[use])])
-    a, b = hmap.hallways[located.hallway[k]]
     unit = f" {units}" if units else ""
     return text + (
         f"\n{found.value}: {found.values[use].min():.4g} to {found.values[use].max():.4g}"
         f"{unit}; lowest at ({located.x[k]:.1f}, {located.y[k]:.1f}) m on hallway "
-        f"{hmap.ids[a]}-{hmap.ids[b]}"
+        f"{located.hallway_from[k]}-{located.hallway_to[k]}"
     )
 
 
