@@ -13,7 +13,14 @@ from hallsnap import walk_odometry
 from hallsnap.cli import main
 from hallsnap.io import read_path_csv, write_map_json, write_odometry_csv
 
-OUTPUTS = ["path.csv", "path.geojson", "report.html", "report.png", "summary.json"]
+OUTPUTS = [
+    "intersections.geojson",
+    "path.csv",
+    "path.geojson",
+    "report.html",
+    "report.png",
+    "summary.json",
+]
 
 
 @pytest.fixture
@@ -55,11 +62,13 @@ def test_snap_writes_every_output(
     _, x, y, _ = read_path_csv(out / "path.csv")
     assert (x[-1], y[-1]) == pytest.approx((10.0, 10.0))
     geo = json.loads((out / "path.geojson").read_text())
-    assert geo["features"][0]["geometry"]["type"] == "LineString"
-    assert {f["properties"]["id"] for f in geo["features"][1:]} == {"00", "01", "02", "12", "11"}
+    assert [f["geometry"]["type"] for f in geo["features"]] == ["LineString"]
+    points = json.loads((out / "intersections.geojson").read_text())["features"]
+    assert {f["properties"]["id"] for f in points} == {"00", "01", "02", "12", "11"}
+    assert summary["placement"]["kind"] == "local"
     printed = capsys.readouterr().out
     assert "path: 00 > 01 > 02 > 12 > 11" in printed
-    assert "wrote path.csv" in printed or "wrote summary.json" in printed
+    assert "wrote intersections.geojson, path.csv" in printed
 
 
 def test_snap_tries_every_heading_and_takes_a_start_pose(
@@ -271,7 +280,12 @@ def test_a_new_run_removes_stale_outputs(grid_files: tuple[Path, Path], tmp_path
     assert (
         main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out), "--no-plot"]) == 0
     )
-    assert sorted(p.name for p in out.iterdir()) == ["path.csv", "path.geojson", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "intersections.geojson",
+        "path.csv",
+        "path.geojson",
+        "summary.json",
+    ]
 
 
 def test_a_failed_write_leaves_nothing_behind(
@@ -358,7 +372,7 @@ def test_locate_after_snap_finds_the_map_in_the_summary(
     assert names == ["readings.csv", "readings.geojson", "values.png"]
     rows = (tmp_path / "loc" / "readings.csv").read_text().splitlines()
     assert rows[1].startswith("1.0,300,")
-    assert rows[1] == "1.0,300,1.0000,0.0000,00-01,1.0000,ok"
+    assert rows[1] == "1.0,300,1.0000,0.0000,00,01,1.0000,ok"
 
 
 def test_snap_with_readings_writes_them_too(grid_files: tuple[Path, Path], tmp_path: Path) -> None:
@@ -610,7 +624,18 @@ def test_evaluate_a_real_snap_against_ground_truth(
     printed = capsys.readouterr().out
     result = json.loads((out / "evaluation.json").read_text())
     assert result["snapped"]["within_2m"] > 0.8
-    assert result["dead reckoning"]["within_2m"] < result["snapped"]["within_2m"]
+    assert result["dead_reckoning"]["within_2m"] < result["snapped"]["within_2m"]
+    table = np.genfromtxt(out / "errors.csv", delimiter=",", names=True)
+    assert table.dtype.names == (
+        "t", "truth_x", "truth_y", "snapped_x", "snapped_y", "snapped_error_m",
+        "dead_reckoning_x", "dead_reckoning_y", "dead_reckoning_error_m",
+    )  # fmt: skip
+    assert table.size == result["snapped"]["samples"]
+    errors = table["snapped_error_m"]
+    assert np.isfinite(errors).sum() == result["snapped"]["covered"]
+    assert np.nanmedian(errors) == pytest.approx(result["snapped"]["median_m"], abs=1e-4)
+    gap = np.hypot(table["snapped_x"] - table["truth_x"], table["snapped_y"] - table["truth_y"])
+    np.testing.assert_allclose(gap, errors, atol=2e-4)
     assert "snapped: median" in printed
     snapped_line = next(line for line in printed.splitlines() if line.startswith("snapped:"))
     assert snapped_line.count("within 2 m") == 1  # --max-error 2 is not listed twice
@@ -773,3 +798,29 @@ def test_map_commands_run_from_the_main_command_line(
         == 2
     )
     assert "map YAML file not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("kind", "package", "extra"), [("gpkg", "pyogrio", "gis"), ("ros2", "rosbags", "ros")]
+)
+def test_an_output_without_its_package_is_refused_before_the_snap(
+    grid_files: tuple[Path, Path],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    kind: str,
+    package: str,
+    extra: str,
+) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == package else real(name, *a)
+    )
+    out = tmp_path / "out"
+    argv = ["snap", *map(str, grid_files), "--start", "00", "--save-as", kind, "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: --save-as {kind} needs {package}: pip install 'hallsnap[{extra}]'\n"
+    assert not out.exists()

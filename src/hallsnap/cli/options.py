@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from hallsnap.cli.common import warn
@@ -60,11 +60,12 @@ def add_old_spelling(
     *,
     dest: str,
     choices: Sequence[str] | None = None,
+    type: Callable[[str], Any] = str,
 ) -> None:
     """Accept ``old`` for the option ``new`` (same ``dest``), hidden from ``--help``.
 
-    ``choices``: those of ``new``, so that the old spelling's value is checked as the new
-    one's is.
+    ``choices`` and ``type``: those of ``new``, so that the old spelling's value is
+    checked and converted as the new one's is.
     """
     parser.add_argument(
         old,
@@ -72,6 +73,7 @@ def add_old_spelling(
         action=_OldSpelling,
         new=new,
         choices=choices,
+        type=type,
         help=argparse.SUPPRESS,
         default=argparse.SUPPRESS,
     )

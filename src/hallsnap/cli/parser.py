@@ -11,14 +11,17 @@ from hallsnap.cli.applies import BEAM_WIDTH, WINDOW_S
 from hallsnap.cli.common import (
     BUNDLED,
     NOISE_OPTIONS,
+    SAVE_AS,
     _at_least_one,
     _count,
     _degrees,
+    _frames,
     _non_negative,
     _number,
     _pose,
     _positive,
     _tolerance,
+    _two_numbers,
 )
 from hallsnap.cli.options import Parser, add_old_spelling
 from hallsnap.cli.view import add_view_command
@@ -47,7 +50,19 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     snap = sub.add_parser("snap", parents=[common], help="snap an odometry log onto a hallway map")
-    snap.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+    snap.add_argument(
+        "map",
+        type=Path,
+        help="hallway map (hallsnap JSON, GeoJSON or GeoPackage); with --build-map, "
+        "a ROS map_server YAML occupancy grid",
+    )
+    snap.add_argument(
+        "--build-map",
+        action="store_true",
+        help="MAP is a ROS map_server YAML: make the hallway map from it as map propose "
+        "and map build do (default tuning), snap onto it and save it as "
+        "built_map.json in --out",
+    )
     snap.add_argument(
         "odometry",
         type=Path,
@@ -57,9 +72,22 @@ def _parser() -> argparse.ArgumentParser:
     snap.add_argument(
         "--save-as",
         action="append",
-        choices=["tum"],
+        choices=list(SAVE_AS),
         default=[],
-        help="also write the path as TUM (path.tum, for evo_ape tum ...; default: not)",
+        help="also write the path as TUM (path.tum, for evo_ape tum ...), every layer as "
+        "one GeoPackage (gpkg: path.gpkg: path, intersections, excursions, a point per "
+        "sample, the map, the readings; needs the gis extra), or a ROS bag of "
+        "nav_msgs/Path and a geometry_msgs/PoseStamped per sample in the map frame (ros1: "
+        "path.bag; ros2: path.mcap; needs the ros extra); may be repeated (default: none)",
+    )
+    snap.add_argument(
+        "--at-times",
+        type=Path,
+        metavar="POSES",
+        help="write path.tum's poses at this file's timestamps (a ground truth: TUM, "
+        "CSV t,x,y,theta, CARMEN or a ROS bag), interpolated as hallsnap evaluate does, "
+        "so that evo matches every one with its default --t_max_diff; with --save-as tum "
+        "(default: a pose per odometry sample)",
     )
     where = snap.add_mutually_exclusive_group(required=True)
     where.add_argument(
@@ -90,6 +118,7 @@ def _parser() -> argparse.ArgumentParser:
         help="also locate these timestamped readings (see hallsnap locate; default: none)",
     )
     _add_readings_options(snap, time_default=None)
+    _add_placement_options(snap)
     _add_out(snap, "hallsnap-out")
     locate = sub.add_parser(
         "locate", parents=[common], help="put timestamped readings on a snapped path"
@@ -105,6 +134,7 @@ def _parser() -> argparse.ArgumentParser:
         help="the hallway map (default: the one in summary.json beside PATH)",
     )
     _add_readings_options(locate, time_default="t")
+    _add_placement_options(locate)
     _add_out(locate, "hallsnap-out")
     demo = sub.add_parser(
         "demo", parents=[common], help="run the whole job on the bundled office floor"
@@ -134,7 +164,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="also evaluate plain dead reckoning of this log from the same start (default: not)",
     )
-    _add_format_options(ev, "the --odometry file's")
+    _add_format_options(ev, "the --odometry file")
     add_old_spelling(
         ev,
         "--odometry-format",
@@ -143,12 +173,13 @@ def _parser() -> argparse.ArgumentParser:
         choices=[f.value for f in OdometryFormat],
     )
     add_old_spelling(ev, "--odometry-topic", "--topic", dest="topic")
+    add_old_spelling(ev, "--odometry-tf-frames", "--tf-frames", dest="tf_frames", type=_frames)
     ev.add_argument(
         "-o",
         "--out",
         type=Path,
         metavar="DIR",
-        help="where evaluation.json and evaluation.png go (default: PATH's folder)",
+        help="where evaluation.json, errors.csv and evaluation.png go (default: PATH's folder)",
     )
     noise = sub.add_parser(
         "noise", parents=[common], help="draw the corrections of a finished run (noise.png)"
@@ -268,17 +299,25 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     _add_out(study, "hallsnap-study")
 
 
-def _add_format_options(p: argparse.ArgumentParser, whose: str = "the odometry file's") -> None:
+def _add_format_options(p: argparse.ArgumentParser, file: str = "the odometry file") -> None:
     p.add_argument(
         "--format",
         choices=[f.value for f in OdometryFormat],
-        help=f"{whose} format (default: told by name and content)",
+        help=f"{file}'s format (default: told by name and content)",
     )
     p.add_argument(
         "--topic",
         metavar="TOPIC",
-        help=f"the nav_msgs/Odometry topic of {whose.removeprefix('the ')} ROS bag "
-        "(default: its only one)",
+        help=f"the topic to read if {file} is a ROS bag: nav_msgs/Odometry, /tf "
+        "(tf2_msgs/TFMessage) or geometry_msgs/TwistStamped (default: the only Odometry "
+        "topic, else /tf, else the only twist topic)",
+    )
+    p.add_argument(
+        "--tf-frames",
+        type=_frames,
+        metavar="PARENT,CHILD",
+        help=f"the transform to read if {file} is a ROS bag with /tf (and /tf_static), "
+        "composed along the tf tree (default: odom,base_link)",
     )
 
 
@@ -290,6 +329,40 @@ def _add_out(p: argparse.ArgumentParser, default: str) -> None:
         default=Path(default),
         metavar="DIR",
         help=f"output folder (default: {default})",
+    )
+
+
+def _add_placement_options(p: argparse.ArgumentParser) -> None:
+    group = p.add_argument_group(
+        "placing the GeoJSON and GeoPackage outputs in the world (default: the map file's "
+        "own CRS, else a local engineering CRS in metres; needs the gis extra)"
+    )
+    group.add_argument(
+        "--geo-origin",
+        type=_two_numbers,
+        metavar="LAT,LON",
+        help="the map frame's origin at this WGS 84 latitude and longitude, degrees "
+        "(negative numbers are fine: -33.9,151.2); outputs in longitude and latitude "
+        "(EPSG:4326; default: none); not with --geo-crs",
+    )
+    group.add_argument(
+        "--geo-crs",
+        metavar="CRS",
+        help="outputs in this projected CRS in metres, e.g. EPSG:25832 (default: none); "
+        "not with --geo-origin",
+    )
+    group.add_argument(
+        "--geo-offset",
+        type=_two_numbers,
+        metavar="X,Y",
+        help="where the map frame's origin is in --geo-crs, metres (default 0,0; needs --geo-crs)",
+    )
+    group.add_argument(
+        "--geo-rotation",
+        type=_degrees,
+        metavar="DEG",
+        help="the map's +x axis, degrees counter-clockwise from east (default 0; needs "
+        "--geo-origin or --geo-crs)",
     )
 
 

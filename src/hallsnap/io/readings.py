@@ -3,13 +3,15 @@ r"""Sensor readings as CSV in, located readings as CSV and GeoJSON out.
 A readings file is any CSV with a header and one time column (seconds, on the odometry's
 clock); every other column is carried through untouched.  ``readings.csv`` is the input,
 row for row with every field's text unchanged (quoted only where CSV needs it), with the
-located columns appended: ``x``, ``y`` (m, map
-frame), ``hallway`` (``FROM-TO`` ids; the offset is measured from ``FROM``), ``offset_m``
-and ``status`` (``ok``, ``before_path``, ``after_path``, ``off_map`` or ``excursion``; the
-position columns are empty unless ``ok``, but for ``x`` and ``y`` of a reading taken on an
-excursion off the map).  A located column whose name the input already uses gets the
+located columns appended, named as :class:`~hallsnap.locate.Located` names them:
+``x``, ``y`` (m, map frame), ``hallway_from`` and ``hallway_to`` (the ids of the hallway's
+two intersections), ``offset_m`` (from ``hallway_from``) and ``status`` (``ok``,
+``before_path``, ``after_path``, ``off_map`` or ``excursion``; the position columns are
+empty unless ``ok``, but for ``x`` and ``y`` of a reading taken on an excursion off the
+map).  A located column whose name the input already uses gets the
 suffix ``_located``.  ``readings.geojson`` has one Point per reading with a position, with every
-input column as a property, typed (integers, numbers, or strings; empty is null).
+input column as a property, typed (integers, numbers, or strings; empty is null), in
+the map frame or placed in the world (:mod:`hallsnap.io.gis`).
 
 Examples
 --------
@@ -33,16 +35,17 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.errors import InputFileError, OdometryError
 from hallsnap.io.atomic import check_readable, open_atomic
+from hallsnap.io.gis import Placement
 from hallsnap.io.text import check_not_binary
 from hallsnap.io.textfmt import format_csv
-from hallsnap.locate import Located, ReadingStatus
-from hallsnap.map import HallwayMap
+from hallsnap.locate import COLUMNS, Located, ReadingStatus
 
 __all__ = [
     "Readings",
@@ -53,7 +56,7 @@ __all__ = [
     "write_readings_geojson",
 ]
 
-LOCATED_COLUMNS = ("x", "y", "hallway", "offset_m", "status")
+LOCATED_COLUMNS = COLUMNS
 _INT = re.compile(r"^[+-]?\d+$")
 
 
@@ -200,11 +203,6 @@ def _located_header(readings: Readings) -> list[str]:
     return [c if c not in taken else f"{c}_located" for c in LOCATED_COLUMNS]
 
 
-def _hallway_names(hmap: HallwayMap, located: Located) -> list[str]:
-    names = np.array([f"{hmap.ids[a]}-{hmap.ids[b]}" for a, b in hmap.hallways.tolist()] + [""])
-    return list(names[located.hallway].tolist())  # -1 (no position) picks the last, ""
-
-
 def _numbers(values: NDArray[np.float64], decimals: int) -> list[str]:
     """Fixed-point text, empty for NaN."""
     finite = np.isfinite(values)
@@ -213,14 +211,13 @@ def _numbers(values: NDArray[np.float64], decimals: int) -> list[str]:
     return [s if f else "" for s, f in zip(out, finite.tolist(), strict=True)]
 
 
-def write_readings_csv(
-    path: str | os.PathLike[str], readings: Readings, located: Located, hmap: HallwayMap
-) -> None:
+def write_readings_csv(path: str | os.PathLike[str], readings: Readings, located: Located) -> None:
     """Write the readings with their located columns appended."""
     extra = zip(
         _numbers(located.x, 4),
         _numbers(located.y, 4),
-        _hallway_names(hmap, located),
+        located.hallway_from.tolist(),
+        located.hallway_to.tolist(),
         _numbers(located.offset_m, 4),
         located.status.tolist(),
         strict=True,
@@ -264,22 +261,35 @@ _FEATURE = (
 
 
 def readings_geojson_lines(
-    readings: Readings, located: Located, hmap: HallwayMap, *, chunk: int = 50_000
+    readings: Readings,
+    located: Located,
+    *,
+    placement: Placement | None = None,
+    chunk: int = 50_000,
 ) -> Iterator[str]:
     """The GeoJSON text of the located readings, ``chunk`` features at a time.
 
-    Every property is encoded once per column and the features are assembled as text,
-    which is many times faster than building a dict per reading.
+    Coordinates are placed by ``placement`` (default: the local map frame, with the
+    ``crs`` member that says so; see :mod:`hallsnap.io.gis`).  Every property is encoded
+    once per column and the features are assembled as text, which is many times faster
+    than building a dict per reading.
     """
+    place = placement or Placement.local()
     rows = np.flatnonzero(located.placed)
-    keys = [json.dumps(k) for k in (*readings.header, *_located_header(readings)[2:4])]
-    names = _hallway_names(hmap, located)
+    keys = [json.dumps(k) for k in (*readings.header, *_located_header(readings)[2:5])]
     columns = [_json_column([r[k] for r in readings.rows]) for k in range(len(readings.header))]
     offsets = np.round(located.offset_m, 4).tolist()
-    columns += [_json_strings(names), [repr(v) if v == v else "null" for v in offsets]]
-    x = [repr(v) for v in np.round(located.x, 4).tolist()]
-    y = [repr(v) for v in np.round(located.y, 4).tolist()]
-    yield '{"type": "FeatureCollection", "properties": {"units": "m"}, "features": [\n'
+    columns += [_json_strings(located.hallway_from.tolist())]
+    columns += [_json_strings(located.hallway_to.tolist())]
+    columns += [[repr(v) if v == v else "null" for v in offsets]]
+    wx, wy = place.to_world(located.x, located.y)
+    x = [repr(v) for v in np.round(wx, place.decimals).tolist()]
+    y = [repr(v) for v in np.round(wy, place.decimals).tolist()]
+    head: dict[str, Any] = {"type": "FeatureCollection", "name": "readings"}
+    crs = place.geojson_crs()
+    head |= {} if crs is None else {"crs": crs}
+    head |= {"placement": place.as_dict(), "features": []}
+    yield json.dumps(head)[:-2] + "\n"  # the features follow in the open list
     for a in range(0, rows.size, chunk):
         take = rows[a : a + chunk].tolist()
         pairs = [
@@ -293,11 +303,18 @@ def readings_geojson_lines(
 
 
 def write_readings_geojson(
-    path: str | os.PathLike[str], readings: Readings, located: Located, hmap: HallwayMap
+    path: str | os.PathLike[str],
+    readings: Readings,
+    located: Located,
+    *,
+    placement: Placement | None = None,
 ) -> None:
-    """Write the located readings as GeoJSON Points (metres, map frame)."""
+    """Write the located readings as GeoJSON Points, placed by ``placement``.
+
+    The default is the local map frame (metres), with a ``crs`` member that says so.
+    """
     with open_atomic(path) as f:
-        for piece in readings_geojson_lines(readings, located, hmap):
+        for piece in readings_geojson_lines(readings, located, placement=placement):
             f.write(piece.encode())
 
 
