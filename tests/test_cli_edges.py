@@ -54,6 +54,13 @@ def test_a_start_pose_of_negative_numbers_is_read_as_one(
         (["snap", "m", "o", "--start", "A", "--heading", "-.5"], "heading", -0.5),
         (["simulate", "office", "--gyro-bias", "-1e-3"], "gyro_bias", -1e-3),
         (["study", "office", "--beta", "-1:0:0.5"], "beta", "-1:0:0.5"),
+        (
+            ["snap", "m", "o", "--start", "A", "--geo-origin", "-33.9,151.2"],
+            "geo_origin",
+            (-33.9, 151.2),
+        ),
+        (["locate", "p", "r", "--geo-offset", "-500,-20.5"], "geo_offset", (-500.0, -20.5)),
+        (["snap", "m", "o", "--start", "A", "--geo-rotation", "-20"], "geo_rotation", -20.0),
     ],
 )
 def test_a_value_that_starts_with_a_minus_is_a_value(
@@ -97,11 +104,66 @@ def test_evaluate_takes_format_and_topic_as_snap_does(
     assert "error: --topic: it needs --odometry FILE" in err
 
 
+def test_evaluate_takes_tf_frames_as_snap_does(
+    south: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert (
+        main(["snap", *map(str, south), "--start", "N", "--heading", "-90", "-o", str(out)]) == 0
+    )
+    path = str(out / "path.csv")
+    capsys.readouterr()
+    assert main(["evaluate", path, path, "--tf-frames", "odom,base_link"]) == 2
+    assert capsys.readouterr().err == "error: --tf-frames: it needs --odometry FILE\n"
+    argv = ["evaluate", path, path, "--odometry", str(south[1]), "--odometry-tf-frames", "a,b"]
+    assert main([*argv, "-o", str(tmp_path / "e")]) == 2  # a CSV has no tf: refused, but read
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == (
+        "warning: --odometry-tf-frames is deprecated and goes in the next release: use --tf-frames"
+    )
+    assert err[1] == (
+        f"error: {south[1]}: tf frames (('a', 'b')) is only read from ROS bags, but this is csv"
+    )
+
+
+@pytest.mark.parametrize(
+    ("more", "message"),
+    [
+        (
+            ["--geo-rotation", "5"],
+            "--geo-rotation: it needs --geo-origin LAT,LON or --geo-crs CRS",
+        ),
+        (["--geo-offset", "1,2"], "--geo-offset: it needs --geo-crs CRS"),
+        (["--units", "C"], "--units: it needs --value COLUMN"),
+    ],
+)
+def test_locate_refuses_an_option_without_a_use(
+    south: tuple[Path, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    more: list[str],
+    message: str,
+) -> None:
+    out = tmp_path / "out"
+    assert (
+        main(["snap", *map(str, south), "--start", "N", "--heading", "-90", "-o", str(out)]) == 0
+    )
+    readings = tmp_path / "readings.csv"
+    readings.write_text("t,temp\n1,20\n")
+    capsys.readouterr()
+    argv = ["locate", str(out / "path.csv"), str(readings), *more]
+    assert main([*argv, "-o", str(tmp_path / "located")]) == 2
+    assert capsys.readouterr().err == f"error: {message}\n"
+    assert not (tmp_path / "located").exists()
+
+
 def test_old_spellings_are_out_of_the_help() -> None:
     evaluate = _subparser("evaluate").format_help()
     assert "--format" in evaluate
     assert "--odometry-format" not in evaluate
     assert "--odometry-topic" not in evaluate
+    assert "--odometry-tf-frames" not in evaluate
+    assert "--tf-frames" in evaluate
 
 
 @pytest.mark.parametrize("command", ["snap", "locate", "demo", "evaluate", "simulate", "study"])
@@ -136,6 +198,12 @@ def test_map_commands_take_the_same_o_and_out(command: str) -> None:
         (["--value", "temp"], "--value: it needs --readings CSV"),
         (["--time-column", "t"], "--time-column: it needs --readings CSV"),
         (["--readings", "r.csv", "--units", "C"], "--units: it needs --value COLUMN"),
+        (["--at-times", "truth.tum"], "--at-times: it needs --save-as tum"),
+        (["--geo-offset", "1,2"], "--geo-offset: it needs --geo-crs CRS"),
+        (
+            ["--geo-rotation", "-20"],
+            "--geo-rotation: it needs --geo-origin LAT,LON or --geo-crs CRS",
+        ),
     ],
 )
 def test_an_option_without_a_use_is_an_error_not_ignored(
@@ -206,6 +274,8 @@ def test_every_option_says_what_it_does_its_default_and_its_unit(
         "_non_negative",
         "_degrees",
         "_tolerance",
+        "_pose",
+        "_two_numbers",
     )
     if numeric:
         assert any(unit in text for unit in UNITS), name

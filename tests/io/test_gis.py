@@ -285,8 +285,11 @@ def test_a_map_not_in_metres_is_refused(tmp_path: Path, crs: str, message: str) 
         (["--geo-crs", "EPSG:4326"], "expected a projected CRS in metres, got a geographic CRS"),
         (["--geo-crs", "EPSG:2263"], "expected a projected CRS in metres, got in US survey foot"),
         (["--geo-crs", "EPSG:999999"], "not a coordinate reference system GDAL knows"),
-        (["--geo-offset", "1,2"], "--geo-offset goes with --geo-crs"),
-        (["--geo-rotation", "5"], "--geo-rotation goes with --geo-origin or --geo-crs"),
+        (["--geo-offset", "1,2"], "--geo-offset: it needs --geo-crs CRS"),
+        (
+            ["--geo-rotation", "5"],
+            "--geo-rotation: it needs --geo-origin LAT,LON or --geo-crs CRS",
+        ),
         (["--geo-origin", "50,8", "--geo-crs", "EPSG:25832"], "give one"),
         (["--geo-origin", "95,8"], "expected a latitude in \\(-90, 90\\)"),
     ],

@@ -81,4 +81,5 @@ def test_at_times_needs_the_tum_output(tmp_path: Path, capsys: pytest.CaptureFix
     argv = ["snap", str(ROOT / "examples" / "aces" / "map.json"), str(ACES / "odometry.csv")]
     argv += ["--start-pose", "0.897,-0.181,-26.01", "--at-times", str(ACES / "groundtruth.csv")]
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
-    assert "--at-times: goes with --save-as tum" in capsys.readouterr().err
+    assert capsys.readouterr().err == "error: --at-times: it needs --save-as tum\n"
+    assert not (tmp_path / "o").exists()

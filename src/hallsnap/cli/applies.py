@@ -9,7 +9,8 @@ come and go with the search: an option's entry here is its whole rule.
 An entry's ``needs`` is a list of alternatives that must all hold, in order (the first
 that fails is the one the message names); each is met by any one of its needs
 (:class:`Need`): ``--beam-width`` needs the plain snap (not ``--excursions``), and
-``--method beam`` or ``--alternatives N``.
+``--method beam`` or ``--alternatives N``; ``--geo-rotation`` needs ``--geo-origin`` or
+``--geo-crs``.
 """
 
 from __future__ import annotations
@@ -71,6 +72,15 @@ ALTERNATIVES = _given("--alternatives", "alternatives", "N")
 READINGS = _given("--readings", "readings", "CSV")
 VALUE = _given("--value", "value", "COLUMN")
 ODOMETRY = _given("--odometry", "odometry", "FILE")
+GEO_ORIGIN = _given("--geo-origin", "geo_origin", "LAT,LON")
+GEO_CRS = _given("--geo-crs", "geo_crs", "CRS")
+TUM_OUT = Need("--save-as tum", lambda a: "tum" in a.save_as, lambda a: None)
+
+# the placement of the GIS outputs (cli/interop.py), on snap and locate alike
+PLACEMENT = {
+    "--geo-offset": Use("geo_offset", None, ((GEO_CRS,),)),
+    "--geo-rotation": Use("geo_rotation", None, ((GEO_ORIGIN, GEO_CRS),)),
+}
 
 TABLE: dict[str, dict[str, Use]] = {
     "snap": {
@@ -85,10 +95,14 @@ TABLE: dict[str, dict[str, Use]] = {
         "--time-column": Use("time_column", "t", ((READINGS,),)),
         "--value": Use("value", None, ((READINGS,),)),
         "--units": Use("units", None, ((VALUE,),)),
+        "--at-times": Use("at_times", None, ((TUM_OUT,),)),
+        **PLACEMENT,
     },
+    "locate": {"--units": Use("units", None, ((VALUE,),)), **PLACEMENT},
     "evaluate": {
         "--format": Use("format", None, ((ODOMETRY,),)),
         "--topic": Use("topic", None, ((ODOMETRY,),)),
+        "--tf-frames": Use("tf_frames", None, ((ODOMETRY,),)),
     },
 }
 

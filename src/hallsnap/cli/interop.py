@@ -124,9 +124,7 @@ def _check_packages(save_as: Sequence[str]) -> None:
 def _at_times(args: argparse.Namespace) -> NDArray[np.float64] | None:
     """The times ``--at-times`` names, read before anything is snapped or written."""
     if args.at_times is None:
-        return None
-    if "tum" not in args.save_as:
-        raise HallsnapError("--at-times: goes with --save-as tum (it times path.tum's poses)")
+        return None  # given without --save-as tum, it was refused (cli/applies.py)
     return read_poses(args.at_times).t
 
 
@@ -140,16 +138,16 @@ def _write_tum(target: Path, path: SnappedPath, at: NDArray[np.float64] | None) 
 
 
 def _placement(args: argparse.Namespace, map_file: Path | None) -> Placement:
-    """Where the GIS outputs go: the ``--geo-*`` options, else the map file's own CRS."""
+    """Where the GIS outputs go: the ``--geo-*`` options, else the map file's own CRS.
+
+    ``--geo-offset`` without ``--geo-crs`` and ``--geo-rotation`` alone were refused
+    before (:mod:`hallsnap.cli.applies`).
+    """
     names = {"origin": args.geo_origin, "crs": args.geo_crs}
     names |= {"offset": args.geo_offset, "rotation": args.geo_rotation}
     given = [f"--geo-{k}" for k, v in names.items() if v is not None]
     if args.geo_origin is not None and args.geo_crs is not None:
         raise HallsnapError("--geo-origin and --geo-crs: give one (a place, or a CRS)")
-    if args.geo_offset is not None and args.geo_crs is None:
-        raise HallsnapError("--geo-offset goes with --geo-crs (the CRS it is in)")
-    if given == ["--geo-rotation"]:
-        raise HallsnapError("--geo-rotation goes with --geo-origin or --geo-crs")
     own = _map_placement(map_file)
     if given and own.kind is not PlacementKind.LOCAL:
         raise HallsnapError(
