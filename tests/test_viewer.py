@@ -140,6 +140,32 @@ def test_every_per_sample_column_beyond_the_pose_is_shown_along_the_path() -> No
     )
 
 
+def test_a_map_in_utm_and_times_since_1970_are_drawn_as_they_are() -> None:
+    """Millions of metres (a map in its CRS) and a ROS bag's clock keep 64 bits."""
+    run = _grid_view()
+    shift = np.array([500_000.0, 5_700_000.0])
+    ids = run.hmap.ids
+    hmap = HallwayMap.from_records(
+        [(i, *(xy + shift)) for i, xy in zip(ids, run.hmap.xy_m.tolist(), strict=True)],
+        [(ids[a], ids[b]) for a, b in run.hmap.hallways.tolist()],
+    )
+    t = run.path["t"] + 1.7e9
+    path = {"t": t, "x": run.path["x"] + shift[0], "y": run.path["y"] + shift[1]}
+    fig = report_figure(RunView(hmap, run.summary, path, run.dead_reckoning + shift))
+    snapped, dead = _trace(fig, "snapped path"), _trace(fig, "dead reckoning")
+    x, y = np.asarray(snapped.x), np.asarray(snapped.y)
+    on = np.isfinite(x)
+    assert np.isin(x[on], path["x"]).all()  # every vertex a sample, to the last bit
+    assert np.isin(y[on], path["y"]).all()
+    assert np.isin(np.asarray(snapped.customdata)[:, 0], t).all()
+    assert np.isin(np.asarray(dead.customdata), t).all()
+    assert np.isin(np.asarray(dead.y), run.dead_reckoning[:, 1] + shift[1]).all()
+    # a map in its own frame keeps the page small: 32 bits
+    small = report_figure(run)
+    assert np.asarray(_trace(small, "snapped path").x).dtype == np.float32
+    assert np.asarray(_trace(small, "snapped path").customdata).dtype == np.float32
+
+
 def test_a_summary_of_another_search_still_shows_its_segment_fields() -> None:
     run = _grid_view()
     segments = [

@@ -53,6 +53,8 @@ __all__ = ["MAX_READINGS", "SLIDER_STEPS", "report_figure", "write_report_html"]
 MAX_READINGS = 20_000  # dots an SVG plot redraws smoothly when a column is chosen
 SLIDER_STEPS = 200  # steps of the time slider; each is a frame of three points
 MAX_LABELS = 300  # intersections labelled with their id (more: on hover only)
+XY_RESOLUTION_M = 1e-4  # coordinates drawn as path.csv writes them, to 0.1 mm
+T_RESOLUTION_S = 0.05  # times as the hover shows them, to 0.1 s
 RAW_COLOUR, PATH_COLOUR, MAP_COLOUR = "#d62728", "#2ca02c", "#c8c8c8"
 DOUBT_COLOUR, TURN_COLOUR = "rgba(214, 39, 40, 0.35)", "#9467bd"
 
@@ -184,9 +186,9 @@ class _Scene:
         keep = thin_line(dr[:, 0], dr[:, 1])
         return [
             go.Scatter(
-                x=_f32(dr[keep, 0]),
-                y=_f32(dr[keep, 1]),
-                customdata=_f32(self.t[keep]),
+                x=_xy(dr[keep, 0]),
+                y=_xy(dr[keep, 1]),
+                customdata=_times(self.t[keep]),
                 mode="lines",
                 line={"color": RAW_COLOUR, "width": 1},
                 name="dead reckoning",
@@ -202,8 +204,8 @@ class _Scene:
         doubts = self._doubts()[self.segment_of[k]].tolist()
         traces = [
             go.Scatter(
-                x=_f32(self.x[k] * on),
-                y=_f32(self.y[k] * on),
+                x=_xy(self.x[k] * on),
+                y=_xy(self.y[k] * on),
                 customdata=data,
                 text=doubts,
                 mode="lines",
@@ -215,8 +217,8 @@ class _Scene:
         if off.size:
             traces.append(
                 go.Scatter(
-                    x=_f32(self.x[k] * off),
-                    y=_f32(self.y[k] * off),
+                    x=_xy(self.x[k] * off),
+                    y=_xy(self.y[k] * off),
                     customdata=data,
                     text=doubts,
                     mode="lines",
@@ -238,7 +240,7 @@ class _Scene:
         seg = self.segment_of[k]
         columns = [self.t[k], seg.astype(np.float64), self.motion[seg], self.rotation[seg]]
         columns += [np.asarray(self.run.path[c])[k] for c in self.run.extra_columns()]
-        return _f32(np.column_stack(columns))
+        return np.column_stack(columns).astype(_times(self.t[k]).dtype)
 
     def _doubts(self) -> NDArray[np.str_]:
         """Per segment, ``<br>DOUBTFUL: why`` for a doubtful snap, else empty."""
@@ -279,8 +281,8 @@ class _Scene:
         sx, sy = self._segment_xy()
         return [
             go.Scatter(
-                x=_f32(xy[:, 0]),
-                y=_f32(xy[:, 1]),
+                x=_xy(xy[:, 0]),
+                y=_xy(xy[:, 1]),
                 mode="lines",
                 line={"color": DOUBT_COLOUR, "width": 12},
                 name="doubtful snaps",
@@ -683,8 +685,8 @@ def _dots(
     """Dots at ``xy`` coloured by ``values``; ``colours``: scale, colour bar x, dot size."""
     scale, bar_x, size = colours
     return go.Scatter(
-        x=_f32(xy[0]),
-        y=_f32(xy[1]),
+        x=_xy(xy[0]),
+        y=_xy(xy[1]),
         mode="markers",
         marker={
             "size": size,
@@ -703,8 +705,36 @@ def _dots(
 
 
 def _f32(values: NDArray[Any]) -> NDArray[np.float32]:
-    """Coordinates as 32-bit floats (to 0.1 mm at 1 km): half the bytes in the page."""
+    """Values to colour by as 32-bit floats (7 digits, more than the hover's 4)."""
     return np.asarray(values, dtype=np.float32)
+
+
+def _xy(values: NDArray[Any]) -> NDArray[np.floating[Any]]:
+    """Coordinates, as 32-bit floats if that keeps them to :data:`XY_RESOLUTION_M`."""
+    return _compact(values, within=XY_RESOLUTION_M)
+
+
+def _times(values: NDArray[Any]) -> NDArray[np.floating[Any]]:
+    """Times, as 32-bit floats if that keeps them to :data:`T_RESOLUTION_S`."""
+    return _compact(values, within=T_RESOLUTION_S)
+
+
+def _compact(values: NDArray[Any], *, within: float) -> NDArray[np.floating[Any]]:
+    """``values`` in 32 bits (half the bytes in the page) if none moves more than ``within``.
+
+    Else as they are, in 64 bits.  A building's map in its own frame keeps 0.1 mm in 32
+    bits within 2 km of its origin; a map in UTM coordinates (millions of metres: 0.5 m
+    steps in 32 bits) or the times of a ROS bag (seconds since 1970: 128 s steps) do not.
+
+    >>> _compact(np.array([0.0, 12.3456]), within=1e-4).dtype
+    dtype('float32')
+    >>> _compact(np.array([5_700_000.1234, np.nan]), within=1e-4).dtype
+    dtype('float64')
+    """
+    wide = np.asarray(values, dtype=np.float64)
+    narrow = wide.astype(np.float32)
+    moved = np.abs(narrow.astype(np.float64) - wide)
+    return narrow if not (moved > within).any() else wide
 
 
 def _off_map(t: FloatArray, excursions: Sequence[Mapping[str, Any]]) -> NDArray[np.bool_]:
