@@ -90,13 +90,13 @@ def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     propose.add_argument("-o", "--out", type=Path, required=True, help="points GeoJSON to write")
     _add_tuning(propose, propose_points, _PROPOSE)
     show = msub.add_parser("show", parents=[common], help="draw a map (over its floor plan)")
-    show.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+    show.add_argument("map", type=Path, help="hallway map (hallsnap JSON, GeoJSON or GeoPackage)")
     show.add_argument(
         "--grid", type=Path, help="ROS map_server YAML to draw underneath (default: none)"
     )
     show.add_argument("-o", "--out", type=Path, required=True, help="PNG to write")
     check = msub.add_parser("check", parents=[common], help="list a map's likely mistakes")
-    check.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+    check.add_argument("map", type=Path, help="hallway map (hallsnap JSON, GeoJSON or GeoPackage)")
 
 
 def _add_tuning(
