@@ -27,6 +27,15 @@ def south(tmp_path: Path) -> tuple[Path, Path]:
 
 
 @pytest.fixture
+def south_run(south: tuple[Path, Path], tmp_path: Path) -> Path:
+    """The output folder of a snap of the ``south`` walk."""
+    out = tmp_path / "run"
+    argv = ["snap", *map(str, south), "--start", "N", "--heading", "-90", "--no-plot"]
+    assert main([*argv, "-o", str(out)]) == 0
+    return out
+
+
+@pytest.fixture
 def demo() -> tuple[str, str, str]:
     """The bundled office map, the demo log and its readings (paths as text)."""
     data = resources.files("hallsnap") / "data"
@@ -105,13 +114,12 @@ def test_evaluate_takes_format_and_topic_as_snap_does(
 
 
 def test_evaluate_takes_tf_frames_as_snap_does(
-    south: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    south: tuple[Path, Path],
+    south_run: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
-    out = tmp_path / "out"
-    assert (
-        main(["snap", *map(str, south), "--start", "N", "--heading", "-90", "-o", str(out)]) == 0
-    )
-    path = str(out / "path.csv")
+    path = str(south_run / "path.csv")
     capsys.readouterr()
     assert main(["evaluate", path, path, "--tf-frames", "odom,base_link"]) == 2
     assert capsys.readouterr().err == "error: --tf-frames: it needs --odometry FILE\n"
@@ -138,20 +146,16 @@ def test_evaluate_takes_tf_frames_as_snap_does(
     ],
 )
 def test_locate_refuses_an_option_without_a_use(
-    south: tuple[Path, Path],
+    south_run: Path,
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
     more: list[str],
     message: str,
 ) -> None:
-    out = tmp_path / "out"
-    assert (
-        main(["snap", *map(str, south), "--start", "N", "--heading", "-90", "-o", str(out)]) == 0
-    )
     readings = tmp_path / "readings.csv"
     readings.write_text("t,temp\n1,20\n")
     capsys.readouterr()
-    argv = ["locate", str(out / "path.csv"), str(readings), *more]
+    argv = ["locate", str(south_run / "path.csv"), str(readings), *more]
     assert main([*argv, "-o", str(tmp_path / "located")]) == 2
     assert capsys.readouterr().err == f"error: {message}\n"
     assert not (tmp_path / "located").exists()
