@@ -15,14 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+
+from hallsnap.odometry import Odometry
 from prototype_decoder.estimate import corrected, piece_facings, robust_ridge
 from prototype_decoder.heading import smooth_heading
 from prototype_decoder.lattice import Lattice
 from prototype_decoder.model import Model, OdometryErrors
 from prototype_decoder.pieces import Pieces, cut_pieces
 from prototype_decoder.viterbi import Decoded, Start, viterbi
-
-from hallsnap.odometry import Odometry
 
 __all__ = ["Fit", "decode", "m_step"]
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from prototype_decoder.model import OdometryErrors
-from prototype_decoder.pieces import Pieces
 
 from hallsnap.geometry import wrap_angle
 from hallsnap.odometry import Odometry
+from prototype_decoder.model import OdometryErrors
+from prototype_decoder.pieces import Pieces
 
 __all__ = ["corrected", "piece_facings", "robust_ridge"]
 

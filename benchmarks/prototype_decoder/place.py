@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from prototype_decoder.lattice import Lattice
-from prototype_decoder.pieces import Pieces
-from prototype_decoder.viterbi import Decoded
 
 from hallsnap.geometry import wrap_angle
 from hallsnap.odometry import Odometry
+from prototype_decoder.lattice import Lattice
+from prototype_decoder.pieces import Pieces
+from prototype_decoder.viterbi import Decoded
 
 __all__ = ["place"]
 
