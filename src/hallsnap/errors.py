@@ -9,12 +9,14 @@ line, field), what was expected and what was found.
 from __future__ import annotations
 
 __all__ = [
+    "BatchError",
     "HallsnapError",
     "InputFileError",
     "MapError",
     "MissingExtraError",
     "OdometryError",
     "SnapError",
+    "TimeLimitError",
 ]
 
 
@@ -40,3 +42,11 @@ class SnapError(HallsnapError, ValueError):
 
 class MissingExtraError(HallsnapError, ImportError):
     """An optional feature needs a package that is not installed; the message names the extra."""
+
+
+class TimeLimitError(HallsnapError, TimeoutError):
+    """A job ran past its time limit and was stopped (``hallsnap batch --timeout``)."""
+
+
+class BatchError(HallsnapError, ValueError):
+    """The logs of a batch are malformed: a manifest's row, two logs with one name."""

@@ -37,7 +37,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from enum import Enum
 
@@ -49,6 +49,7 @@ from hallsnap.errors import SnapError
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
+from hallsnap.parallel import Executor, Inline, completed
 from hallsnap.search import Method, MetricName, Start, longest_run_m, snap, start_at_node
 from hallsnap.search.joins import without_weak_cuts
 from hallsnap.search.states import StateSpace, first_moves
@@ -324,11 +325,14 @@ def run_study(
     seed: int,
     walk_length: int = 20,
     workers: int | None = None,
+    executor: Executor | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> list[Trial]:
     """Every cell of the study, over a process pool; the same seed gives the same trials.
 
-    ``progress`` is called with the number of cells done after each one.
+    ``executor`` (any of :mod:`hallsnap.parallel`'s kind, e.g. a Dask ``Client``) runs
+    the cells instead of a pool of ``workers`` processes.  ``progress`` is called with
+    the number of cells done after each one.
     """
     cells = [(a, b) for a in alphas for b in betas]
     seeds = np.random.SeedSequence(seed).spawn(len(cells))
@@ -336,20 +340,23 @@ def run_study(
         (hmap, a, b, iterations, list(methods), s, level, walk_length)
         for (a, b), s in zip(cells, seeds, strict=True)
     ]
-    out: list[list[Trial]] = [[] for _ in cells]
     workers = workers or os.cpu_count() or 1
+    if executor is not None:
+        return _run_cells(executor, jobs, progress)
     if workers == 1:
-        for k, job in enumerate(jobs):
-            out[k] = _cell(job)
-            if progress:
-                progress(k + 1)
-        return [t for cell in out for t in cell]
+        return _run_cells(Inline(), jobs, progress)
     with ProcessPoolExecutor(max_workers=workers, mp_context=_context()) as pool:
-        futures = {pool.submit(_cell, job): k for k, job in enumerate(jobs)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            out[futures[future]] = future.result()
-            if progress:
-                progress(done)
+        return _run_cells(pool, jobs, progress)
+
+
+def _run_cells(
+    executor: Executor, jobs: Sequence[_Job], progress: Callable[[int], None] | None
+) -> list[Trial]:
+    out: list[list[Trial]] = [[] for _ in jobs]
+    for done, (k, future) in enumerate(completed(executor, _cell, jobs), start=1):
+        out[k] = future.result()
+        if progress:
+            progress(done)
     return [t for cell in out for t in cell]
 
 

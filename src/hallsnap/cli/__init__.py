@@ -12,6 +12,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from hallsnap.cli.batch import run_batch_command
 from hallsnap.cli.applies import settle
 from hallsnap.cli.common import log_to_stderr
 from hallsnap.cli.parser import _parser
@@ -41,6 +42,7 @@ def _run(args: argparse.Namespace) -> int:
         settle(args)
         commands = {
             "snap": _snap,
+            "batch": run_batch_command,
             "locate": _locate,
             "demo": _demo,
             "noise": _noise,

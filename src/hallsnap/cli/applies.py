@@ -82,23 +82,31 @@ PLACEMENT = {
     "--geo-rotation": Use("geo_rotation", None, ((GEO_ORIGIN, GEO_CRS),)),
 }
 
+SNAP = {
+    "--beam-width": Use("beam_width", BEAM_WIDTH, ((PLAIN,), (BEAM, ALTERNATIVES))),
+    "--turnarounds": Use("turnarounds", 0.0, ((BEAM, GLOBAL),)),
+    "--alternatives": Use("alternatives", 0, ((PLAIN,),)),
+    "--calibrate": Use("calibrate", False, ((PLAIN,),)),
+    "--metric": Use("metric", None, ((PLAIN,),)),
+    "--window": Use("window", WINDOW_S, ((PLAIN,),)),
+    "--min-turn": Use("min_turn", None, ((PLAIN,),)),
+    "--min-length": Use("min_length", None, ((PLAIN,),)),
+    "--time-column": Use("time_column", "t", ((READINGS,),)),
+    "--value": Use("value", None, ((READINGS,),)),
+    "--units": Use("units", None, ((VALUE,),)),
+    "--at-times": Use("at_times", None, ((TUM_OUT,),)),
+    **PLACEMENT,
+}
+
 TABLE: dict[str, dict[str, Use]] = {
-    "snap": {
-        "--beam-width": Use("beam_width", BEAM_WIDTH, ((PLAIN,), (BEAM, ALTERNATIVES))),
-        "--turnarounds": Use("turnarounds", 0.0, ((BEAM, GLOBAL),)),
-        "--alternatives": Use("alternatives", 0, ((PLAIN,),)),
-        "--calibrate": Use("calibrate", False, ((PLAIN,),)),
-        "--metric": Use("metric", None, ((PLAIN,),)),
-        "--window": Use("window", WINDOW_S, ((PLAIN,),)),
-        "--min-turn": Use("min_turn", None, ((PLAIN,),)),
-        "--min-length": Use("min_length", None, ((PLAIN,),)),
-        "--time-column": Use("time_column", "t", ((READINGS,),)),
-        "--value": Use("value", None, ((READINGS,),)),
-        "--units": Use("units", None, ((VALUE,),)),
-        "--at-times": Use("at_times", None, ((TUM_OUT,),)),
-        **PLACEMENT,
-    },
+    "snap": SNAP,
     "locate": {"--units": Use("units", None, ((VALUE,),)), **PLACEMENT},
+    # a batch's logs bring their own readings (a manifest's column): no --readings here
+    "batch": {
+        **{k: v for k, v in SNAP.items() if k not in ("--time-column", "--value", "--at-times")},
+        "--time-column": Use("time_column", "t"),
+        "--value": Use("value", None),
+    },
     "evaluate": {
         "--format": Use("format", None, ((ODOMETRY,),)),
         "--topic": Use("topic", None, ((ODOMETRY,),)),

@@ -21,8 +21,10 @@ import numpy as np
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.maps import read_map
 from hallsnap.map import HallwayMap
+from hallsnap.parallel import Executor, Inline, dask_client, process_pool
 
 DEMO_MISMATCH = 3
+SOME_FAILED = 4  # hallsnap batch: it finished, but some logs failed (see batch.csv)
 
 
 BUNDLED = ("office", "grid8", "corridors")
@@ -168,6 +170,26 @@ def log_to_stderr(*, debug: bool) -> Iterator[None]:
     finally:
         log.removeHandler(handler)
         log.setLevel(level)
+
+
+@contextmanager
+def _executor(args: argparse.Namespace, workers: int) -> Iterator[Executor]:
+    """Where the jobs run: a Dask cluster, a process pool, or this process.
+
+    A cluster with ``--scheduler`` or ``--dask``; else a pool of ``workers`` processes,
+    or, for one worker, this process itself.
+    """
+    if args.scheduler is not None or args.dask:
+        client = dask_client(args.scheduler, workers=workers)
+        try:
+            yield client
+        finally:
+            client.close()
+    elif workers == 1:
+        yield Inline()
+    else:
+        with process_pool(workers) as pool:
+            yield pool
 
 
 def _plots_available() -> bool:

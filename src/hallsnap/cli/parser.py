@@ -68,18 +68,7 @@ def _parser() -> argparse.ArgumentParser:
         type=Path,
         help="odometry: CSV (t,dm,dr or t,x,y,theta), TUM, CARMEN log, ROS bag",
     )
-    _add_format_options(snap)
-    snap.add_argument(
-        "--save-as",
-        action="append",
-        choices=list(SAVE_AS),
-        default=[],
-        help="also write the path as TUM (path.tum, for evo_ape tum ...), every layer as "
-        "one GeoPackage (gpkg: path.gpkg: path, intersections, excursions, a point per "
-        "sample, the map, the readings; needs the gis extra), or a ROS bag of "
-        "nav_msgs/Path and a geometry_msgs/PoseStamped per sample in the map frame (ros1: "
-        "path.bag; ros2: path.mcap; needs the ros extra); may be repeated (default: none)",
-    )
+    _add_log_options(snap, start_required=True)
     snap.add_argument(
         "--at-times",
         type=Path,
@@ -88,27 +77,6 @@ def _parser() -> argparse.ArgumentParser:
         "CSV t,x,y,theta, CARMEN or a ROS bag), interpolated as hallsnap evaluate does, "
         "so that evo matches every one with its default --t_max_diff; with --save-as tum "
         "(default: a pose per odometry sample)",
-    )
-    where = snap.add_mutually_exclusive_group(required=True)
-    where.add_argument(
-        "--start",
-        metavar="NODE",
-        help="start intersection id, or auto: search every intersection and "
-        "heading (global localisation); this or --start-pose",
-    )
-    where.add_argument(
-        "--start-pose",
-        metavar="X,Y,DEG",
-        type=_pose,
-        help="start pose on a hallway: metres, metres, degrees counter-clockwise from +x "
-        "(negative numbers are fine: -0.3,-0.1,-90); this or --start",
-    )
-    snap.add_argument(
-        "--heading",
-        metavar="DEG",
-        type=_degrees,
-        help="heading at --start, degrees counter-clockwise from +x (default: try every "
-        "hallway, keep the best)",
     )
     _add_snap_options(snap)
     snap.add_argument(
@@ -140,6 +108,7 @@ def _parser() -> argparse.ArgumentParser:
         "demo", parents=[common], help="run the whole job on the bundled office floor"
     )
     _add_out(demo, "hallsnap-demo")
+    _add_batch_command(sub, common)
     _add_study_commands(sub, common)
     add_map_commands(sub, common)
     ev = sub.add_parser(
@@ -189,6 +158,111 @@ def _parser() -> argparse.ArgumentParser:
     )
     add_view_command(sub, common)
     return parser
+
+
+def _add_log_options(p: argparse.ArgumentParser, *, start_required: bool) -> None:
+    """How to read a log, where it starts, and what else to write of its path."""
+    _add_format_options(p)
+    p.add_argument(
+        "--save-as",
+        action="append",
+        choices=list(SAVE_AS),
+        default=[],
+        help="also write the path as TUM (path.tum, for evo_ape tum ...), every layer as "
+        "one GeoPackage (gpkg: path.gpkg: path, intersections, excursions, a point per "
+        "sample, the map, the readings; needs the gis extra), or a ROS bag of "
+        "nav_msgs/Path and a geometry_msgs/PoseStamped per sample in the map frame (ros1: "
+        "path.bag; ros2: path.mcap; needs the ros extra); may be repeated (default: none)",
+    )
+    where = p.add_mutually_exclusive_group(required=start_required)
+    where.add_argument(
+        "--start",
+        metavar="NODE",
+        help="start intersection id, or auto: search every intersection and "
+        "heading (global localisation); this or --start-pose",
+    )
+    where.add_argument(
+        "--start-pose",
+        metavar="X,Y,DEG",
+        type=_pose,
+        help="start pose on a hallway: metres, metres, degrees counter-clockwise from +x "
+        "(negative numbers are fine: -0.3,-0.1,-90); this or --start",
+    )
+    p.add_argument(
+        "--heading",
+        metavar="DEG",
+        type=_degrees,
+        help="heading at --start, degrees counter-clockwise from +x (default: try every "
+        "hallway, keep the best)",
+    )
+
+
+def _add_batch_command(sub: Any, common: argparse.ArgumentParser) -> None:
+    batch = sub.add_parser(
+        "batch",
+        parents=[common],
+        help="snap many logs, on every core or a Dask cluster, into one table",
+        description="Snap every log as hallsnap snap does, with the same options, each "
+        "into DIR/<its name>/, and write one table of them all (DIR/batch.csv, and "
+        "batch.parquet with pyarrow).  A log's name is its path without the suffix, "
+        "relative to its manifest or to the folder all the logs given share.  A log "
+        "that fails is a row with its error.",
+    )
+    batch.add_argument("map", type=Path, help="hallway map (hallsnap JSON or GeoJSON)")
+    batch.add_argument(
+        "logs",
+        nargs="+",
+        metavar="LOG",
+        help="odometry files, globs ('runs/**/odometry.csv'), or a manifest: a CSV with "
+        "a header and a row per log: odometry (a path relative to it), start and "
+        "heading_deg, or start_pose as X,Y,DEG, optional map, readings, groundtruth",
+    )
+    _add_log_options(batch, start_required=False)
+    _add_snap_options(batch)
+    _add_readings_options(batch, time_default=None)
+    _add_placement_options(batch)
+    batch.add_argument(
+        "--max-error",
+        type=_positive,
+        default=2.0,
+        metavar="M",
+        help="with ground truth: the error that counts as a hit, metres (default 2)",
+    )
+    batch.add_argument(
+        "--timeout",
+        type=_positive,
+        metavar="S",
+        help="stop a log that takes longer than this and report it (default: no limit)",
+    )
+    batch.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip the logs whose outputs a run with the same options finished",
+    )
+    _add_executor_options(batch, "logs")
+    _add_out(batch, "hallsnap-batch")
+
+
+def _add_executor_options(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument(
+        "--workers",
+        type=_count,
+        default=0,
+        metavar="N",
+        help="processes on this machine (default: every core); with --dask, its workers",
+    )
+    cluster = p.add_mutually_exclusive_group()
+    cluster.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help=f"run the {what} on this Dask cluster (pip install 'hallsnap[dask]'); its "
+        "workers need hallsnap and the files at the same paths",
+    )
+    cluster.add_argument(
+        "--dask",
+        action="store_true",
+        help="run them on a Dask cluster started on this machine (--workers processes)",
+    )
 
 
 def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
@@ -293,9 +367,7 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     study.add_argument(
         "--seed", type=_count, default=0, metavar="S", help="random seed, 0 or more (default 0)"
     )
-    study.add_argument(
-        "--workers", type=_count, default=0, metavar="N", help="processes (default: every core)"
-    )
+    _add_executor_options(study, "cells")
     _add_out(study, "hallsnap-study")
 
 

@@ -149,9 +149,13 @@ class _SnapRun:
     start_found: bool  # --start auto
 
 
-def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
-    """Read every input (so that bad input writes nothing), snap, write the outputs."""
-    hmap = map_from_grid(args.map) if args.build_map else _load_map(args.map)
+def _snap_and_write(args: argparse.Namespace, hmap: HallwayMap | None = None) -> _SnapRun:
+    """Read every input (so that bad input writes nothing), snap, write the outputs.
+
+    ``hmap`` is ``args.map`` read already (``hallsnap batch`` reads it once per worker).
+    """
+    if hmap is None:
+        hmap = map_from_grid(args.map) if args.build_map else _load_map(args.map)
     extras = read_extras(args, None if args.build_map else args.map)
     starts = _starts(hmap, args)
     readings = _read_readings(args) if args.readings is not None else None

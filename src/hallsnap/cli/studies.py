@@ -7,18 +7,21 @@ import csv
 import json
 import sys
 from collections.abc import Callable, Sequence
+from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.cli.common import (
+    _executor,
     _load_map,
     _plots_available,
     _wrote,
 )
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.odometry_csv import write_odometry_csv
+from hallsnap.parallel import core_count
 from hallsnap.simulate import OdometryNoise, random_walk, simulate_walk, walk_headings
 from hallsnap.study import CellSummary, Level, method_names, run_study, summarise, value_range
 
@@ -85,18 +88,22 @@ def _study(args: argparse.Namespace) -> int:
     methods = method_names(args.methods)
     cells = alphas.size * betas.size
     bar = _progress(cells, f"study of {hmap.name or args.map}")
-    trials = run_study(
-        hmap,
-        alphas.tolist(),
-        betas.tolist(),
-        max(1, args.iterations),
-        methods,
-        level=Level(args.level),
-        seed=args.seed,
-        walk_length=max(1, args.walk_length),
-        workers=args.workers or None,
-        progress=bar,
-    )
+    on_cluster = args.scheduler is not None or args.dask  # else run_study's own pool
+    cluster = _executor(args, args.workers or core_count()) if on_cluster else nullcontext()
+    with cluster as executor:
+        trials = run_study(
+            hmap,
+            alphas.tolist(),
+            betas.tolist(),
+            max(1, args.iterations),
+            methods,
+            level=Level(args.level),
+            seed=args.seed,
+            walk_length=max(1, args.walk_length),
+            workers=args.workers or None,
+            executor=executor,
+            progress=bar,
+        )
     summary = summarise(trials)
     tables = {m: _table(summary, alphas, betas, m, "success_rate") for m in methods}
     ceiling = _table(summary, alphas, betas, methods[0], "ceiling")
