@@ -61,11 +61,14 @@ class Job:
 def start(job: Callable[..., Any], *args: Any) -> Job:
     """Start ``job(*args)`` in a forked child (Linux); elsewhere run it now.
 
+    In a daemonic process (a Dask worker, which multiprocessing lets have no children)
+    it runs now too.
+
     A failure in the child comes back from :meth:`Job.wait` as a :class:`WorkerError`
     carrying the child's message.
     """
-    if not sys.platform.startswith("linux"):
-        job(*args)
+    if not sys.platform.startswith("linux") or multiprocessing.current_process().daemon:
+        job(*args)  # a daemonic process (a Dask worker) may not have children
         return Job()
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)

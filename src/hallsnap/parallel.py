@@ -150,5 +150,5 @@ def dask_client(scheduler: str | None, *, workers: int) -> Any:
         return Client(scheduler)  # type: ignore[no-untyped-call]
     # a cluster the client starts is closed with it
     return Client(  # type: ignore[no-untyped-call]
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
     )

@@ -42,8 +42,8 @@ def run_batch_command(args: argparse.Namespace) -> int:
     _map_of(args.map)  # a bad map stops the batch before any log; the workers inherit it
     logs = [_with_start(log, args) for log in gather_logs(args.logs)]
     workers = min(args.workers or core_count(), max(1, len(logs)))
-    bar = _progress(len(logs))
     with _executor(args, workers) as executor:
+        bar = _progress(len(logs))
         rows = run_batch(
             logs,
             functools.partial(_snap_log, args),

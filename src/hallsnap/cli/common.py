@@ -180,6 +180,7 @@ def _executor(args: argparse.Namespace, workers: int) -> Iterator[Executor]:
     or, for one worker, this process itself.
     """
     if args.scheduler is not None or args.dask:
+        _quiet_dask(args.debug)
         client = dask_client(args.scheduler, workers=workers)
         try:
             yield client
@@ -190,6 +191,15 @@ def _executor(args: argparse.Namespace, workers: int) -> Iterator[Executor]:
     else:
         with process_pool(workers) as pool:
             yield pool
+
+
+def _quiet_dask(debug: bool) -> None:
+    """Dask distributed logs a cluster's every step at INFO: warnings only, but with --debug."""
+    if importlib.util.find_spec("distributed") is None:
+        return  # dask_client says what to install
+    import distributed  # noqa: F401 - it sets its loggers' levels when imported
+
+    logging.getLogger("distributed").setLevel(logging.DEBUG if debug else logging.WARNING)
 
 
 def _plots_available() -> bool:
