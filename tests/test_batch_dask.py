@@ -129,3 +129,13 @@ def _results(folder: Path) -> list[list[str]]:
     """results.csv without its times."""
     with (folder / "results.csv").open(newline="") as f:
         return [row[:5] + row[6:] for row in csv.reader(f)]
+
+
+def test_relative_paths_reach_workers_in_other_folders(
+    cluster: Any, logs: list[Log], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # the workers started elsewhere
+    argv = ["batch", "map.json", "a.csv", "b.csv", "--start", "auto", "--no-plot"]
+    assert main([*argv, "--out", "out", "--scheduler", cluster.scheduler_address]) == 0
+    assert [r["status"] for r in _table(tmp_path / "out" / "batch.csv")] == ["ok", "ok"]
+    assert (tmp_path / "out" / "a" / "path.csv").is_file()

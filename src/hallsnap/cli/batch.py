@@ -41,6 +41,8 @@ def run_batch_command(args: argparse.Namespace) -> int:
     """``hallsnap batch``: 0 if every log was snapped, ``SOME_FAILED`` if some failed."""
     _map_of(args.map)  # a bad map stops the batch before any log; the workers inherit it
     logs = [_with_start(log, args) for log in gather_logs(args.logs)]
+    if args.scheduler is not None:  # workers elsewhere, in other folders
+        args, logs = _absolute(args), [_absolute_log(log) for log in logs]
     workers = min(args.workers or core_count(), max(1, len(logs)))
     with _executor(args, workers) as executor:
         bar = _progress(len(logs))
@@ -70,6 +72,27 @@ def _with_start(log: Log, args: argparse.Namespace) -> Log:
         )
     return dataclasses.replace(
         log, start=args.start, heading_deg=args.heading, start_pose=args.start_pose
+    )
+
+
+def _absolute(args: argparse.Namespace) -> argparse.Namespace:
+    """``args`` with the output folder and a map file (not a bundled name) absolute."""
+    out = argparse.Namespace(**vars(args))
+    out.out = args.out.absolute()
+    out.map = args.map.absolute() if args.map.exists() else args.map
+    return out
+
+
+def _absolute_log(log: Log) -> Log:
+    def absolute(p: Path | None) -> Path | None:
+        return None if p is None else p.absolute()
+
+    return dataclasses.replace(
+        log,
+        odometry=log.odometry.absolute(),
+        map=absolute(log.map),
+        readings=absolute(log.readings),
+        groundtruth=absolute(log.groundtruth),
     )
 
 
