@@ -3,8 +3,8 @@
     python benchmarks/batch_scale.py              # 1,000 logs; writes benchmarks/README.md
     python benchmarks/batch_scale.py --logs 100   # a quick check (prints, writes nothing)
 
-Makes N seeded logs (20 Hz, exactly 5 minutes, the study's raw sensor noise and the
-paper's per-hallway errors at alpha 0.1, beta 0.2), a manifest of them with each log's
+Makes N seeded logs (20 Hz, exactly 5 minutes, the robustness study's driving and raw
+sensor noise: ``hallsnap.study.odometry_of``), a manifest of them with each log's
 true start and heading, and then, in one run:
 
 1. every log alone: ``hallsnap.snap_odometry`` as ``hallsnap snap`` calls it (the solve
@@ -43,8 +43,8 @@ from hallsnap.cli import main as cli
 from hallsnap.cli.common import _load_map
 from hallsnap.io import write_odometry_csv
 from hallsnap.io.formats import read_odometry
-from hallsnap.simulate import random_walk, simulate_walk, walk_headings
-from hallsnap.study import RAW_SENSOR
+from hallsnap.simulate import random_walk, walk_headings
+from hallsnap.study import RAW_SENSOR, odometry_of
 
 README = Path(__file__).with_name("README.md")
 BEGIN = "<!-- batch_scale: written by benchmarks/batch_scale.py -->"
@@ -61,18 +61,7 @@ def make_logs(folder: Path, n: int) -> Path:
     for k in range(n):
         rng = np.random.default_rng([2026, k])
         walk = random_walk(hmap, 60, rng=rng)
-        sim = simulate_walk(
-            hmap,
-            walk,
-            rng=rng,
-            noise=RAW_SENSOR,
-            rate_hz=RATE_HZ,
-            speed_mps=1.1,
-            speed_variation=0.2,
-            stop_probability=0.1,
-            motion_errors=rng.uniform(-0.1, 0.1, len(walk) - 1),
-            turn_errors_rad=rng.uniform(-0.2, 0.2, len(walk) - 1),
-        ).odometry
+        sim = odometry_of(hmap, walk, rng, noise=RAW_SENSOR, rate_hz=RATE_HZ)
         if len(sim) < SAMPLES:
             raise SystemExit(f"log {k}: {len(sim)} samples, fewer than {SAMPLES}")
         odo = Odometry(sim.t[:SAMPLES], sim.dm[:SAMPLES], sim.dr[:SAMPLES])
@@ -228,8 +217,8 @@ def section(m: dict[str, Any]) -> str:
             "```",
             "",
             f"{int(m['logs']):,} simulated logs of 5 minutes at 20 Hz (6,000 samples each) on "
-            "the office map, with the study's raw sensor noise and the paper's errors at "
-            "alpha 0.1, beta 0.2, each with its true start node and heading, snapped with "
+            "the office map, with the robustness study's driving and raw sensor noise, each "
+            "with its true start node and heading, snapped with "
             "the defaults and `--no-plot --open-end`. Measured on "
             f"{time.strftime('%Y-%m-%d')}, Python {platform.python_version()}, numpy "
             f"{np.__version__}, {os.cpu_count()} cores.",
