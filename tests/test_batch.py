@@ -222,3 +222,12 @@ def test_progress_counts_every_log(logs: list[Log], tmp_path: Path) -> None:
     assert seen == [1, 2]
     run_batch(logs, _writing_task, tmp_path / "out", resume=True, progress=seen.append)
     assert seen == [1, 2, 2, 3]  # the two done before at once, then the third
+
+
+def test_resume_runs_a_log_again_whose_own_start_changed(logs: list[Log], tmp_path: Path) -> None:
+    out, calls = tmp_path / "out", tmp_path / "calls.txt"
+    task = functools.partial(_counting_task, calls)
+    run_batch(logs[:1], task, out)
+    moved = dataclasses.replace(logs[0], heading_deg=None)  # every hallway tried
+    run_batch([moved], task, out, resume=True)
+    assert calls.read_text().split() == ["a", "a"]

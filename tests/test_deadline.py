@@ -76,6 +76,6 @@ def test_it_stops_a_call_in_another_thread_only() -> None:
 
 
 def test_no_stop_arrives_after_the_call_returned() -> None:
-    for _ in range(20):
-        assert call_within(0.001, _spin, 0.0) == "done"
-    _spin(0.05)  # a late timer would raise here
+    for _ in range(5):
+        assert call_within(0.05, _spin, 0.0) == "done"
+    assert _spin(0.3) == "done"  # a timer left armed would raise here

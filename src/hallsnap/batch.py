@@ -309,16 +309,17 @@ def run_batch(
 ) -> list[Row]:
     """Run ``task(log, out / log.name)`` for every log, on ``executor``; a row per log.
 
-    Each log's row is written into its folder last (:data:`MARKER`, with ``options``);
-    the marker is removed first, so a folder holds one only when the task finished.
-    With ``resume``, a log whose folder holds its marker with the same ``options`` is not
-    run again: its row is read back.  ``task`` must pickle for an executor of other
+    Each log's row is written into its folder last (:data:`MARKER`, with ``options`` and
+    the log's own fields); the marker is removed first, so a folder holds one only when
+    the task finished.  With ``resume``, a log whose folder holds its marker with the
+    same ``options`` and fields (its start, map, ...) is not run again: its row is read
+    back.  ``task`` must pickle for an executor of other
     processes; whatever it raises makes the log's row an error, as does running longer
     than ``timeout_s``.
     """
     settings = dict(options or {})
     rows: list[Row | None] = [
-        _done_before(out / log.name, settings) if resume else None for log in logs
+        _done_before(out / log.name, log, settings) if resume else None for log in logs
     ]
     todo = [k for k, row in enumerate(rows) if row is None]
     if progress and len(todo) < len(logs):
@@ -347,19 +348,25 @@ def _file_job(job: _FileJob) -> Row:
         row: Row = {"log": log.name, "status": "ok", "time_s": time.perf_counter() - t0}
         row |= found
         with OutputSet(folder) as files:
-            document = {"options": options, "row": row}
+            document = {"options": options, "log": _spec(log), "row": row}
             files.path(MARKER).write_text(json.dumps(document, indent=1) + "\n")
     except Exception as err:  # noqa: BLE001 - every failure is the log's row
         return error_row(log.name, err, time.perf_counter() - t0)
     return row
 
 
-def _done_before(folder: Path, options: Mapping[str, Any]) -> Row | None:
-    """The row a finished earlier run left in ``folder`` with these options, if any."""
+def _spec(log: Log) -> dict[str, str | None]:
+    """``log``'s fields as text, for its marker: a resumed log must be the same log."""
+    return {f: None if (v := getattr(log, f)) is None else str(v) for f in Log.__slots__}
+
+
+def _done_before(folder: Path, log: Log, options: Mapping[str, Any]) -> Row | None:
+    """The row a finished earlier run of ``log`` left in ``folder`` with these options."""
     try:
         document = json.loads((folder / MARKER).read_text(encoding="utf-8"))
         row = document["row"]
-        same = document["options"] == options and str(row["status"]) == "ok"
+        same = document["options"] == options and document["log"] == _spec(log)
+        same = same and str(row["status"]) == "ok"
     except (OSError, ValueError, KeyError, TypeError):
         return None
     return dict(row) if same else None
