@@ -139,3 +139,20 @@ def test_relative_paths_reach_workers_in_other_folders(
     assert main([*argv, "--out", "out", "--scheduler", cluster.scheduler_address]) == 0
     assert [r["status"] for r in _table(tmp_path / "out" / "batch.csv")] == ["ok", "ok"]
     assert (tmp_path / "out" / "a" / "path.csv").is_file()
+
+
+def test_a_log_past_the_timeout_is_stopped_in_a_dask_workers_thread(
+    cluster: Any, logs: list[Log], tmp_path: Path
+) -> None:
+    from test_batch_cli import _grid, _write_long_log
+
+    _write_long_log(tmp_path, _grid(12), 900)  # about 20 s with its start unknown
+    argv = ["batch", str(tmp_path / "long.json"), str(tmp_path / "long.csv"), "--no-plot"]
+    argv += ["--start", "auto", "--timeout", "2", "--out", str(tmp_path / "out")]
+    assert main([*argv, "--scheduler", cluster.scheduler_address]) == 4
+    (row,) = _table(tmp_path / "out" / "batch.csv")
+    assert row["status"] == "error: ran past its time limit of 2 s; stopped"
+    again = main(
+        [*argv[:-2], "--out", str(tmp_path / "again"), "--scheduler", cluster.scheduler_address]
+    )
+    assert again == 4  # the worker thread is free again: it takes the next batch

@@ -119,12 +119,12 @@ def write_snap(
         files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
         write_path_csv(files.path("path.csv"), match.path)
         write_path_layers(files, match, place)
-    except BaseException:
+        if report is not None:
+            report.wait()
+    except BaseException:  # an error, or a stop (Ctrl-C, hallsnap batch --timeout)
         if report is not None:
             report.cancel()  # so that it writes nothing after the temporaries are gone
         raise
-    if report is not None:
-        report.wait()
     return summary
 
 

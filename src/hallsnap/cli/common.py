@@ -189,8 +189,11 @@ def _executor(args: argparse.Namespace, workers: int) -> Iterator[Executor]:
     elif workers == 1:
         yield Inline()
     else:
-        with process_pool(workers) as pool:
+        pool = process_pool(workers)
+        try:
             yield pool
+        finally:  # after Ctrl-C, drop the jobs not started rather than run them
+            pool.shutdown(cancel_futures=True)
 
 
 def _quiet_dask(debug: bool) -> None:
