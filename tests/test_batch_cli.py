@@ -237,3 +237,14 @@ def test_batch_on_two_worker_processes_equals_one(tmp_path: Path) -> None:
     assert [{k: v for k, v in r.items() if k != "time_s"} for r in one] == [
         {k: v for k, v in r.items() if k != "time_s"} for r in two
     ]
+
+
+def test_the_map_is_read_once_per_worker_not_per_log(tmp_path: Path) -> None:
+    from hallsnap.cli import batch
+
+    hmap = _write_logs(tmp_path)
+    batch._read_map.cache_clear()
+    argv = ["batch", str(hmap), str(tmp_path / "runs.csv"), "--no-plot", "--workers", "1"]
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 0
+    info = batch._read_map.cache_info()
+    assert (info.misses, info.hits) == (1, 3)  # the check before the batch, then 3 logs

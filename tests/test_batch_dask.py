@@ -156,3 +156,10 @@ def test_a_log_past_the_timeout_is_stopped_in_a_dask_workers_thread(
         [*argv[:-2], "--out", str(tmp_path / "again"), "--scheduler", cluster.scheduler_address]
     )
     assert again == 4  # the worker thread is free again: it takes the next batch
+
+
+def test_dask_starts_a_cluster_here_for_one_batch(logs: list[Log], tmp_path: Path) -> None:
+    argv = ["batch", str(tmp_path / "map.json"), *(str(log.odometry) for log in logs[:2])]
+    argv += ["--start", "auto", "--no-plot", "--out", str(tmp_path / "out")]
+    assert main([*argv, "--dask", "--workers", "2"]) == 0
+    assert [r["status"] for r in _table(tmp_path / "out" / "batch.csv")] == ["ok", "ok"]
