@@ -248,3 +248,17 @@ def test_the_map_is_read_once_per_worker_not_per_log(tmp_path: Path) -> None:
     assert main([*argv, "--out", str(tmp_path / "out")]) == 0
     info = batch._read_map.cache_info()
     assert (info.misses, info.hits) == (1, 3)  # the check before the batch, then 3 logs
+
+
+def test_batch_takes_every_option_of_snap() -> None:
+    """A log of a batch runs the snap command's own code, which reads all of its options."""
+    from hallsnap.cli.parser import _parser
+
+    commands = next(a for a in _parser()._actions if a.dest == "command")
+    options = {
+        name: {a.dest for a in parser._actions}
+        for name, parser in commands.choices.items()  # type: ignore[attr-defined]
+        if name in ("snap", "batch")
+    }
+    per_log = {"odometry", "readings"}  # each log's own, from its manifest row
+    assert options["snap"] - per_log <= options["batch"]
