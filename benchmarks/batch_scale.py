@@ -26,6 +26,7 @@ import csv
 import json
 import os
 import platform
+import resource
 import shutil
 import sys
 import tempfile
@@ -104,14 +105,24 @@ def singles(manifest: Path, out: Path) -> tuple[float, float]:
     return solve, command
 
 
-def batch(manifest: Path, out: Path, *how: str) -> float:
+def cpu_s() -> float:
+    """CPU seconds of this process and its finished children (a pool's workers)."""
+    me, kids = (
+        resource.getrusage(resource.RUSAGE_SELF),
+        resource.getrusage(resource.RUSAGE_CHILDREN),
+    )
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def batch(manifest: Path, out: Path, *how: str) -> tuple[float, float]:
+    """The batch's wall time and CPU time (this process and its worker processes)."""
     shutil.rmtree(out, ignore_errors=True)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_s()
     code = quiet(["batch", "office", str(manifest), "--out", str(out), *OPTIONS, *how])
-    took = time.perf_counter() - t0
+    took, cpu = time.perf_counter() - t0, cpu_s() - c0
     if code != 0:
         raise SystemExit(f"batch {' '.join(how)} failed: exit {code}; see {out}/batch.csv")
-    return took
+    return took, cpu
 
 
 def mismatches(manifest: Path, single: Path, out: Path) -> int:
@@ -144,7 +155,8 @@ def measure(n: int, work: Path) -> dict[str, Any]:
     for _ in range(2):
         one.append(batch(manifest, work / "one", "--workers", "1"))
         two.append(batch(manifest, work / "two", "--workers", "2"))
-        print(f"batch: 1 worker {one[-1]:.1f} s, 2 workers {two[-1]:.1f} s", flush=True)
+        (a, ca), (b, cb) = one[-1], two[-1]
+        print(f"batch: 1 worker {a:.1f} s ({ca:.1f} s CPU), 2 workers {b:.1f} s ({cb:.1f})")
     from distributed import LocalCluster
 
     t0 = time.perf_counter()
@@ -152,7 +164,7 @@ def measure(n: int, work: Path) -> dict[str, Any]:
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         start = time.perf_counter() - t0
-        dask = batch(manifest, work / "dask", "--scheduler", cluster.scheduler_address)
+        dask, _ = batch(manifest, work / "dask", "--scheduler", cluster.scheduler_address)
     print(f"dask: {dask:.1f} s (cluster start {start:.1f} s)", flush=True)
     bad = sum(mismatches(manifest, work / "single", work / o) for o in ("one", "two", "dask"))
     return {
@@ -161,10 +173,12 @@ def measure(n: int, work: Path) -> dict[str, Any]:
         "load_after": os.getloadavg()[0],
         "solve": solve,
         "command": command,
-        "one": min(one),
-        "two": min(two),
-        "one_all": one,
-        "two_all": two,
+        "one": min(t for t, _ in one),
+        "two": min(t for t, _ in two),
+        "one_all": [t for t, _ in one],
+        "two_all": [t for t, _ in two],
+        "one_cpu": min(one)[1],
+        "two_cpu": min(two)[1],
         "dask": dask,
         "dask_start": start,
         "mismatches": bad,
@@ -193,6 +207,9 @@ def table(m: dict[str, Any]) -> str:
             "",
             f"- speed-up 1 → 2 workers: **{m['one'] / m['two']:.2f}x** (best of two runs "
             f"each, alternating: {one_all} s and {two_all} s)",
+            f"- CPU time of those best runs (the batch's process and its workers): 1 worker "
+            f"{m['one_cpu']:.1f} s, 2 workers {m['two_cpu']:.1f} s "
+            f"({1000 * m['one_cpu'] / n:.0f} and {1000 * m['two_cpu'] / n:.0f} ms per log)",
             f"- LocalCluster against the process pool: **{m['dask'] / m['two']:.2f}x** the "
             f"time (the cluster's own start, {m['dask_start']:.1f} s, not counted)",
             f"- per-log overhead: batch time on 1 worker ÷ sum of the solve times = "
