@@ -40,6 +40,7 @@ Examples
 from __future__ import annotations
 
 import json
+import logging
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -78,6 +79,8 @@ __all__ = [
     "snap_many",
     "starts_of",
 ]
+
+logger = logging.getLogger(__name__)
 
 Scalar = str | int | float | bool | None
 Row = dict[str, Scalar]
@@ -278,7 +281,8 @@ def _snap_job(job: _SnapJob) -> LogResult:
         if log.groundtruth is not None:
             found = evaluate_path(match.path, log.groundtruth, max_error_m=max_error_m)
             row |= evaluation_figures(found)
-    except Exception as err:  # noqa: BLE001 - every failure is the log's row
+    except Exception as err:  # every failure is the log's row
+        logger.debug("%s failed", log.name, exc_info=True)  # with --debug: the traceback
         return LogResult(log, error_row(log.name, err, time.perf_counter() - t0), None)
     head: Row = {"log": log.name, "status": "ok", "time_s": time.perf_counter() - t0}
     return LogResult(log, head | row, match)
@@ -350,7 +354,8 @@ def _file_job(job: _FileJob) -> Row:
         with OutputSet(folder) as files:
             document = {"options": options, "log": _spec(log), "row": row}
             files.path(MARKER).write_text(json.dumps(document, indent=1) + "\n")
-    except Exception as err:  # noqa: BLE001 - every failure is the log's row
+    except Exception as err:  # every failure is the log's row
+        logger.debug("%s failed", log.name, exc_info=True)  # with --debug: the traceback
         return error_row(log.name, err, time.perf_counter() - t0)
     return row
 
