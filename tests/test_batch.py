@@ -25,6 +25,7 @@ from hallsnap.batch import (
     snap_many,
     starts_of,
 )
+from hallsnap.errors import BatchError
 from hallsnap.io import write_odometry_csv
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.formats import read_odometry
@@ -231,3 +232,9 @@ def test_resume_runs_a_log_again_whose_own_start_changed(logs: list[Log], tmp_pa
     moved = dataclasses.replace(logs[0], heading_deg=None)  # every hallway tried
     run_batch([moved], task, out, resume=True)
     assert calls.read_text().split() == ["a", "a"]
+
+
+def test_snap_many_refuses_a_log_with_its_own_map(logs: list[Log]) -> None:
+    own = dataclasses.replace(logs[0], map=Path("other.json"))
+    with pytest.raises(BatchError, match="a: a log of its own map"):
+        snap_many(toy_map("grid"), [own])

@@ -51,7 +51,7 @@ import numpy as np
 
 from hallsnap.calibrate import Calibrated
 from hallsnap.deadline import call_within
-from hallsnap.errors import HallsnapError
+from hallsnap.errors import BatchError, HallsnapError
 from hallsnap.evaluate import Evaluation, evaluate
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.formats import read_odometry, read_poses
@@ -239,13 +239,13 @@ def snap_many(
     Parameters
     ----------
     hmap : HallwayMap
-        The map, for every log (a log's own ``map`` is not used here).
+        The map, for every log; it travels with each job (a map pickles small).
     logs : sequence of Log
         The logs; each is read by :func:`hallsnap.io.formats.read_odometry`.
     executor : optional
         Anything with ``submit(fn, *args)`` returning a future (see
-        :mod:`hallsnap.parallel`): a ``ProcessPoolExecutor``, a Dask ``Client``, a Ray
-        executor.  Default: this process, one log after another.
+        :mod:`hallsnap.parallel`): a ``ProcessPoolExecutor``, a Dask ``Client``, or
+        another of their kind.  Default: this process, one log after another.
     snapper : callable, keyword-only
         ``snapper(hmap, odometry, starts)`` snaps one log: :func:`hallsnap.snap_odometry`
         by default; a ``functools.partial`` of it sets its options.  It must pickle
@@ -256,7 +256,14 @@ def snap_many(
         The ``eval.within_max`` threshold for logs with ground truth.
     progress : callable, optional
         Called with the number of logs done after each one.
+
+    Raises
+    ------
+    BatchError
+        If a log has a map of its own: ``hmap`` is every log's (see :func:`run_batch`).
     """
+    if own := [log.name for log in logs if log.map is not None]:
+        raise BatchError(f"{own[0]}: a log of its own map; snap_many snaps all onto hmap")
     jobs = [(snapper, hmap, log, timeout_s, max_error_m) for log in logs]
     out: list[LogResult | None] = [None] * len(jobs)
     for done, (k, future) in enumerate(completed(executor or Inline(), _snap_job, jobs), 1):
