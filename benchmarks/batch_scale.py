@@ -53,6 +53,7 @@ END = "<!-- /batch_scale -->"
 RATE_HZ = 20.0
 SAMPLES = 6000  # 5 minutes at 20 Hz
 OPTIONS = ["--no-plot", "--open-end"]
+BUSY = 0.5  # a load average above this share of the cores: the timings say so
 
 
 def make_logs(folder: Path, n: int) -> Path:
@@ -218,7 +219,13 @@ def table(m: dict[str, Any]) -> str:
             "of reading, writing summary.json, path.csv and path.geojson, and the table",
             f"- batch tables, paths and summaries against the single `hallsnap snap` runs: "
             f"**{int(m['mismatches'])} of {3 * n}** differ (3 batches of {n} logs)",
-            f"- load average before: {m['load']:.2f}, after: {m['load_after']:.2f}",
+            f"- load average (1 min) before: {m['load']:.2f}, after: {m['load_after']:.2f}"
+            + (
+                ""
+                if max(m["load"], m["load_after"]) < BUSY * (os.cpu_count() or 1)
+                else "; **the machine was busy**: the times and ratios above are not a "
+                "measure of hallsnap, only the comparison of paths and scores is"
+            ),
         ]
     )
 
