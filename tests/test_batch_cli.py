@@ -260,5 +260,7 @@ def test_batch_takes_every_option_of_snap() -> None:
         for name, parser in commands.choices.items()  # type: ignore[attr-defined]
         if name in ("snap", "batch")
     }
-    per_log = {"odometry", "readings"}  # each log's own, from its manifest row
+    # each log's own (from its manifest row), or set for each log by the batch: its
+    # ground truth's stamps for path.tum, a map built from a grid
+    per_log = {"odometry", "readings", "at_times", "build_map"}
     assert options["snap"] - per_log <= options["batch"]

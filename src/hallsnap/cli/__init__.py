@@ -12,8 +12,8 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from hallsnap.cli.batch import run_batch_command
 from hallsnap.cli.applies import settle
+from hallsnap.cli.batch import run_batch_command
 from hallsnap.cli.common import log_to_stderr
 from hallsnap.cli.parser import _parser
 from hallsnap.cli.snapping import _demo, _evaluate, _locate, _noise, _snap

@@ -232,7 +232,8 @@ def _add_batch_command(sub: Any, common: argparse.ArgumentParser) -> None:
         "--timeout",
         type=_positive,
         metavar="S",
-        help="stop a log that takes longer than this and report it (default: no limit)",
+        help="stop a log that takes longer than this many seconds and report it "
+        "(default: no limit)",
     )
     batch.add_argument(
         "--resume",
@@ -255,8 +256,9 @@ def _add_executor_options(p: argparse.ArgumentParser, what: str) -> None:
     cluster.add_argument(
         "--scheduler",
         metavar="tcp://HOST:PORT",
-        help=f"run the {what} on this Dask cluster (pip install 'hallsnap[dask]'); its "
-        "workers need hallsnap and the files at the same paths",
+        help=f"run the {what} on the Dask cluster of this scheduler (pip install "
+        "'hallsnap[dask]'); its workers need hallsnap and the files at the same paths "
+        "(default: on this machine)",
     )
     cluster.add_argument(
         "--dask",
