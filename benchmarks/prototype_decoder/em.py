@@ -28,6 +28,8 @@ __all__ = ["Fit", "decode", "m_step"]
 
 FloatArray = NDArray[np.float64]
 
+SPREADS = 1  # 0: the M step keeps the spreads at the model's values
+COV = 1  # 0: each decode starts its heading states from the priors, not the last estimate's
 PRIOR_SD = (np.radians(3.0), 0.1, 0.1)  # drift (rad/m), left and right excess
 SCALE_PRIOR_SD = 0.1
 HEADING_PRIOR_RAD = np.radians(5.0)  # the facing spread is shrunk towards this ...
@@ -64,6 +66,8 @@ def decode(
         walk = viterbi(lat, pieces, model.with_errors(errors), start, guide, parameter_cov=cov)
         fits.append(Fit(walk, pieces, odo, errors, cov))
         errors, cov = m_step(lat, raw, pieces, walk, errors, start.heading_rad)
+        if not COV:
+            cov = None
     return fits
 
 
@@ -108,12 +112,16 @@ def m_step(
         turn_scale_left=1.0 / (1.0 - fit.left_excess),
         turn_scale_right=1.0 / (1.0 - fit.right_excess),
         drift_rad_per_m=fit.drift_rad_per_m,
-        heading_sigma_rad=float(np.clip(np.sqrt(h2), np.radians(2.0), np.radians(10.0))),
-        heading_walk_rad2_per_m=qw,
-        turn_sigma=ts,
-        motion_var_m=q,
-        motion_rel_var=qrel,
     )
+    if SPREADS:
+        new = dataclasses.replace(
+            new,
+            heading_sigma_rad=float(np.clip(np.sqrt(h2), np.radians(2.0), np.radians(10.0))),
+            heading_walk_rad2_per_m=qw,
+            turn_sigma=ts,
+            motion_var_m=q,
+            motion_rel_var=qrel,
+        )
     return new, fit.covariance
 
 

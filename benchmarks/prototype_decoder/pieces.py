@@ -38,6 +38,7 @@ __all__ = ["MAX_PIECE_M", "TOLERANCE_M", "WOBBLE_M", "Pieces", "cut_pieces"]
 
 TOLERANCE_M = 0.3  # farthest a dead-reckoned position may lie from its piece
 MAX_PIECE_M = 4.0  # longer pieces are split: where an event may happen between turns
+CHORD_FACING = 0  # 1: a piece faces its chord's direction (spins inside it do not count)
 WOBBLE_M = 0.4  # sideways weave within a hallway: a piece this long has a facing known to ~1 rad
 
 IntArray = NDArray[np.int64]
@@ -118,12 +119,22 @@ def cut_pieces(
     spread = np.sqrt(np.maximum(-2.0 * np.log(np.clip(resultant, 1e-12, 1.0)), 0.0))
     wobble = WOBBLE_M / np.maximum(travel, WOBBLE_M)
     run, left, right = _between_middles(odometry, a, b)
+    facing = np.arctan2(s, c)
+    length = _piece_sums(odometry.dm, a, b)
+    if CHORD_FACING:
+        dx, dy = np.diff(px[cut]), np.diff(py[cut])
+        chord = np.hypot(dx, dy)
+        course = np.arctan2(dy, dx) + np.where(length < 0, np.pi, 0.0)
+        course = np.arctan2(np.sin(course), np.cos(course))
+        use = chord > 0.3
+        facing = np.where(use, course, facing)
+        spread = np.where(use, np.arctan2(tolerance_m, np.maximum(chord, 1e-9)), spread)
     return Pieces(
         i_start=a,
         i_end=b,
-        length_m=_piece_sums(odometry.dm, a, b),
+        length_m=length,
         travel_m=travel,
-        facing_rad=np.arctan2(s, c),
+        facing_rad=facing,
         spread_rad=np.hypot(spread, wobble),
         dxy_m=np.column_stack([np.diff(px[cut]), np.diff(py[cut])]),
         run_m=run,
