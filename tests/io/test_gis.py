@@ -345,3 +345,47 @@ def test_a_layer_of_mixed_geometry_types_is_split() -> None:
     layers = geojson_layers(collection, Placement.local())
     assert sorted(layers) == ["marks_linestring", "marks_point"]
     assert layers["marks_linestring"]["features"][0]["geometry"]["coordinates"] == [[0, 0], [1, 0]]
+
+
+def test_a_qgis_geopackage_with_its_layer_styles_table_reads_as_a_map(tmp_path: Path) -> None:
+    gpkg = qgis_layers(tmp_path, "EPSG:25832")
+    styles = np.array(["<qgis/>"], dtype=object)  # QGIS saves layer styles in the file
+    pyogrio.raw.write(
+        gpkg, None, field_data=[styles], fields=["styleQML"], layer="layer_styles", driver="GPKG"
+    )
+    (tmp_path / "plain").mkdir()
+    assert read_map(gpkg).ids == read_map(qgis_layers(tmp_path / "plain", "EPSG:25832")).ids
+    assert read_map_placement(gpkg).kind is PlacementKind.PROJECTED
+
+
+def test_an_sqlite_file_without_geometries_is_not_a_map(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import sqlite3
+
+    db = tmp_path / "bag.db3"  # a ROS 2 bag given as the map, say
+    with sqlite3.connect(db) as connection:
+        connection.execute("create table messages (id integer, data blob)")
+    assert main(["map", "check", str(db)]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"error: {db}: expected a GeoPackage of hallway lines, got no layer with "
+        "geometries (tables: messages)\n"
+    )
+
+
+def test_a_geopackage_feature_without_a_geometry_is_named(tmp_path: Path) -> None:
+    gpkg = tmp_path / "floor.gpkg"
+    lines = np.array([shapely.linestrings([[0.0, 0.0], [10.0, 0.0]]), None], dtype=object)
+    pyogrio.raw.write(
+        gpkg,
+        shapely.to_wkb(lines),
+        field_data=[],
+        fields=[],
+        layer="hallways",
+        driver="GPKG",
+        geometry_type="LineString",
+        crs="EPSG:25832",
+    )
+    with pytest.raises(MapError, match=r"floor.gpkg layer hallways feature 1: no geometry"):
+        read_map(gpkg)

@@ -138,24 +138,21 @@ def read_map_gpkg(path: str | os.PathLike[str]) -> HallwayMap:
     InputFileError
         GDAL cannot open the file.
     MapError
-        A layer of another geometry type, a Point layer without ``id``, layers in
-        different CRSs, a CRS not in metres, or linework that makes no map.
+        No layer with geometries (an SQLite file that is no GeoPackage map), a feature
+        without a geometry or of another geometry type, a Point layer without ``id``,
+        layers in different CRSs, a CRS not in metres, or linework that makes no map.
+
+    Tables without geometries (QGIS keeps its ``layer_styles`` in the file) are passed
+    over.
     """
     p = Path(path)
     points: list[NamedPoint] = []
     lines: list[Line] = []
-    for name, _ in _layers(p):
+    for name in _spatial_layers(p):
         geometry, fields = _read_layer(p, name)
         where = f"{p} layer {name}"
         kind = shapely.get_type_id(geometry)
-        other = ~np.isin(kind, POINT_TYPES + LINE_TYPES)
-        if other.any():
-            k = int(np.argmax(other))
-            raise MapError(
-                f"{where} feature {k}: expected a Point (intersection), a LineString or a "
-                f"MultiLineString (hallways), got a {shapely.get_type_id(geometry[k])!r} "
-                f"({geometry[k].geom_type})"
-            )
+        _check_types(where, geometry, kind)
         if np.isin(kind, POINT_TYPES).any():
             points += _points(where, geometry, fields, np.isin(kind, POINT_TYPES))
         lines += _lines(where, geometry, fields, np.isin(kind, LINE_TYPES))
@@ -164,6 +161,19 @@ def read_map_gpkg(path: str | os.PathLike[str]) -> HallwayMap:
         return map_from_lines(points, lines, name=p.stem)
     except MapError as err:
         raise MapError(f"{p}: {err}") from err
+
+
+def _check_types(where: str, geometry: NDArray[Any], kind: NDArray[np.integer[Any]]) -> None:
+    """Every feature a Point or a line: none without a geometry, none of another type."""
+    bad = np.flatnonzero(~np.isin(kind, POINT_TYPES + LINE_TYPES))
+    if not bad.size:
+        return
+    k = int(bad[0])
+    found = "no geometry" if geometry[k] is None else f"got a {geometry[k].geom_type}"
+    raise MapError(
+        f"{where} feature {k}: {found}; expected a Point (intersection), a LineString or "
+        "a MultiLineString (hallways)"
+    )
 
 
 def read_placement_gpkg(path: str | os.PathLike[str]) -> Placement:
@@ -176,19 +186,28 @@ def read_placement_gpkg(path: str | os.PathLike[str]) -> Placement:
     """
     p = Path(path)
     pyogrio = _pyogrio()
-    crs = {pyogrio.read_info(os.fspath(p), layer=name)["crs"] for name, _ in _layers(p)}
+    crs = {pyogrio.read_info(os.fspath(p), layer=name)["crs"] for name in _spatial_layers(p)}
     crs.discard(None)
     if len(crs) > 1:
         raise MapError(f"{p}: expected one CRS for every layer, got {len(crs)}")
     return check_map_crs(crs.pop(), f"{p}") if crs else Placement.local()
 
 
-def _layers(p: Path) -> list[tuple[str, str]]:
+def _spatial_layers(p: Path) -> list[str]:
+    """The names of the layers with geometries; an error if there are none."""
     pyogrio = _pyogrio()
     try:
-        return [(str(n), str(k)) for n, k in pyogrio.list_layers(os.fspath(p))]
+        listed = pyogrio.list_layers(os.fspath(p)).tolist()
     except pyogrio.errors.DataSourceError as err:
         raise InputFileError(f"{p}: cannot read as a GeoPackage: {err}") from err
+    names = [str(name) for name, kind in listed if kind is not None]
+    if not names:
+        tables = ", ".join(str(name) for name, _ in listed) or "none"
+        raise MapError(
+            f"{p}: expected a GeoPackage of hallway lines, got no layer with geometries "
+            f"(tables: {tables})"
+        )
+    return names
 
 
 def _read_layer(p: Path, name: str) -> tuple[NDArray[Any], dict[str, Any]]:
