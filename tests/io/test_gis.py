@@ -389,3 +389,38 @@ def test_a_geopackage_feature_without_a_geometry_is_named(tmp_path: Path) -> Non
     )
     with pytest.raises(MapError, match=r"floor.gpkg layer hallways feature 1: no geometry"):
         read_map(gpkg)
+
+
+def test_geopackage_line_ends_left_blank_name_no_point(tmp_path: Path) -> None:
+    gpkg = tmp_path / "floor.gpkg"
+    lines = [
+        shapely.linestrings([[0.0, 0.0], [10.0, 0.0]]),
+        shapely.linestrings([[10.0, 0.0], [10.0, 8.0]]),
+    ]
+    blank = np.array([False, True])  # integer ids, the second line's left blank
+    pyogrio.raw.write(
+        gpkg,
+        shapely.to_wkb(np.array(lines, dtype=object)),
+        field_data=[np.array([7, 0]), np.array([8, 0])],
+        fields=["from", "to"],
+        field_mask=[blank, blank],
+        layer="hallways",
+        driver="GPKG",
+        geometry_type="LineString",
+        crs="EPSG:25832",
+    )
+    pyogrio.raw.write(
+        gpkg,
+        shapely.to_wkb(shapely.points(np.array([[0.0, 0.0], [10.0, 0.0]]))),
+        field_data=[np.array([7, 8])],
+        fields=["id"],
+        layer="points",
+        driver="GPKG",
+        geometry_type="Point",
+        crs="EPSG:25832",
+    )
+    hmap = read_map(gpkg)
+    assert [(hmap.ids[a], hmap.ids[b]) for a, b in hmap.hallways.tolist()] == [
+        ("7", "8"),
+        ("8", "n1"),
+    ]

@@ -20,6 +20,7 @@ name their ends).  Its CRS must be in metres (:func:`hallsnap.io.gis.check_map_c
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -237,7 +238,7 @@ def _lines(
     for k in np.flatnonzero(take).tolist():
         geom = geometry[k]
         name = f"{where} feature {k}"
-        start, end = (None if e is None or e[k] is None else _text(e[k], name) for e in ends)
+        start, end = (None if e is None or _blank(e[k]) else _text(e[k], name) for e in ends)
         parts = shapely.get_parts(geom)
         if len(parts) > 1 and (start or end):
             raise MapError(f"{name}: from/to name the ends of one line, not of a multi-line")
@@ -245,6 +246,11 @@ def _lines(
             label = name if len(parts) == 1 else f"{name} part {p}"
             out.append(Line(label, shapely.get_coordinates(part), start, end))
     return out
+
+
+def _blank(value: Any) -> bool:
+    """A field left empty: NULL, which GDAL reads as NaN in a column of numbers."""
+    return value is None or (isinstance(value, float) and math.isnan(value))
 
 
 def _text(value: Any, where: str) -> str:
