@@ -88,6 +88,23 @@ def test_a_run_without_a_page_gets_one_from_its_files(
     assert '"dead reckoning"' not in html  # no output file holds it
 
 
+def test_a_page_to_make_without_plotly_says_which_extra_it_needs(
+    run_folder: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    out = tmp_path / "plain"
+    shutil.copytree(run_folder, out, ignore=shutil.ignore_patterns("report.html"))
+    for name in ("plotly", "plotly.io", "plotly.graph_objects", "plotly.subplots"):
+        monkeypatch.setitem(sys.modules, name, None)  # as if it were not installed
+    assert main(["view", str(out), "--no-open"]) == 2
+    assert capsys.readouterr().err == (
+        "error: report.html needs plotly: pip install 'hallsnap[plot]'\n"
+    )
+    assert not (out / "report.html").exists()
+
+
 def test_view_of_a_folder_that_is_not_there_is_one_line_and_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

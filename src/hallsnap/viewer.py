@@ -57,17 +57,23 @@ XY_RESOLUTION_M = 1e-4  # coordinates drawn as path.csv writes them, to 0.1 mm
 T_RESOLUTION_S = 0.05  # times as the hover shows them, to 0.1 s
 RAW_COLOUR, PATH_COLOUR, MAP_COLOUR = "#d62728", "#2ca02c", "#c8c8c8"
 DOUBT_COLOUR, TURN_COLOUR = "rgba(214, 39, 40, 0.35)", "#9467bd"
+MISSING = "report.html needs plotly: pip install 'hallsnap[plot]'"
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
 def write_report_html(path: str | os.PathLike[str], run: RunView) -> None:
-    """Write the viewer of ``run`` to ``path``: one HTML file, Plotly's script inlined."""
-    import plotly.io
+    """Write the viewer of ``run`` to ``path``: one HTML file, Plotly's script inlined.
 
-    plotly.io.write_html(
-        report_figure(run),
+    Raises
+    ------
+    MissingExtraError
+        plotly is not installed.
+    """
+    figure = report_figure(run)
+    _plotly_io().write_html(
+        figure,
         os.fspath(path),
         validate=False,
         include_plotlyjs=True,
@@ -113,8 +119,16 @@ def _plotly() -> tuple[Any, Any]:
         import plotly.graph_objects as go
         from plotly.subplots import make_subplots
     except ImportError as err:
-        raise MissingExtraError("report.html needs plotly: pip install 'hallsnap[plot]'") from err
+        raise MissingExtraError(MISSING) from err
     return go, make_subplots
+
+
+def _plotly_io() -> Any:
+    try:
+        import plotly.io
+    except ImportError as err:
+        raise MissingExtraError(MISSING) from err
+    return plotly.io
 
 
 class _Scene:
