@@ -141,3 +141,29 @@ def test_snap_writes_both_bags_and_they_read_back(tmp_path: Path) -> None:
         assert len(whole.poses) == t.size
         np.testing.assert_allclose([p.pose.position.x for p in whole.poses], x, atol=1e-4)
         assert whole.poses[-1].pose.position.y == pytest.approx(y[-1], abs=1e-4)
+
+
+@pytest.mark.parametrize("ros", [1, 2])
+def test_a_bag_is_written_whole_or_not_at_all(
+    tmp_path: Path, ros: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import hallsnap.io.ros_write as ros_write
+
+    target = tmp_path / ("path.bag" if ros == 1 else "path.mcap")
+    target.write_bytes(b"an earlier run's bag")
+    write_all = ros_write._write_all
+
+    def fail_halfway(writer, store, stamps, poses, whole) -> None:  # type: ignore[no-untyped-def]
+        write_all(writer, store, stamps[:3], poses[:3], whole)
+        raise OSError("disk full")
+
+    monkeypatch.setattr(ros_write, "_write_all", fail_halfway)
+    with pytest.raises(OSError, match="disk full"):
+        write_path_bag(target, path(50), ros=ros)
+    assert target.read_bytes() == b"an earlier run's bag"  # untouched, not half-written
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]  # no temporary left
+    monkeypatch.setattr(ros_write, "_write_all", write_all)
+    write_path_bag(target, path(50), ros=ros)  # replaced when written whole
+    with AnyReader([target], default_typestore=get_typestore(Stores.LATEST)) as reader:
+        assert sum(1 for _ in reader.messages()) == 51
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]

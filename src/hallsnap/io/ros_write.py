@@ -46,7 +46,8 @@ def write_path_bag(
 ) -> None:
     """Write the path as a ROS 1 ``.bag`` (``ros=1``) or a ROS 2 ``.mcap`` file (``ros=2``).
 
-    ``path`` must not exist (a staged temporary name that exists empty is replaced).
+    The bag is written under a temporary name beside ``path`` and renamed to it when
+    whole, replacing what was there; if anything fails, ``path`` is left as it was.
 
     Raises
     ------
@@ -63,9 +64,9 @@ def write_path_bag(
     whole = _path_message(poses, ros=ros, frame_id=frame_id, stamp=float(t[-1]))
     stamps = _nanoseconds(t)
     target = Path(path)
-    target.unlink(missing_ok=True)
     writer = _write_ros1 if ros == 1 else _write_ros2
-    writer(target, stamps, poses, whole)
+    with tempfile.TemporaryDirectory(dir=target.parent, prefix=f".{target.name}.") as work:
+        writer(Path(work), stamps, poses, whole).replace(target)
 
 
 def pose_messages(
@@ -178,26 +179,29 @@ def _rosbags() -> Any:
 
 
 def _write_ros1(
-    target: Path, stamps: NDArray[np.int64], poses: NDArray[np.void], whole: bytes
-) -> None:
+    work: Path, stamps: NDArray[np.int64], poses: NDArray[np.void], whole: bytes
+) -> Path:
+    """Write the ``.bag`` in the folder ``work``; return it."""
     rosbags = _rosbags()
     store = rosbags.typesys.get_typestore(rosbags.typesys.Stores.ROS1_NOETIC)
-    with rosbags.rosbag1.Writer(target) as writer:
+    bag = work / "path.bag"
+    with rosbags.rosbag1.Writer(bag) as writer:
         _write_all(writer, store, stamps, poses, whole)
+    return bag
 
 
 def _write_ros2(
-    target: Path, stamps: NDArray[np.int64], poses: NDArray[np.void], whole: bytes
-) -> None:
+    work: Path, stamps: NDArray[np.int64], poses: NDArray[np.void], whole: bytes
+) -> Path:
+    """Write a ROS 2 bag in the folder ``work``; return its one storage file (MCAP)."""
     rosbags = _rosbags()
     store = rosbags.typesys.get_typestore(rosbags.typesys.Stores.ROS2_HUMBLE)
     plugin = rosbags.rosbag2.StoragePlugin.MCAP
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".ros2.") as work:
-        folder = Path(work) / target.stem
-        with rosbags.rosbag2.Writer(folder, version=8, storage_plugin=plugin) as writer:
-            _write_all(writer, store, stamps, poses, whole)
-        (storage,) = folder.glob("*.mcap")
-        storage.replace(target)
+    folder = work / "path"
+    with rosbags.rosbag2.Writer(folder, version=8, storage_plugin=plugin) as writer:
+        _write_all(writer, store, stamps, poses, whole)
+    (storage,) = folder.glob("*.mcap")
+    return storage
 
 
 def _write_all(
