@@ -230,18 +230,31 @@ def test_build_writes_geojson_when_asked_and_it_reads_back_the_same(
     assert a.hallways.tolist() == b.hallways.tolist()
 
 
-def test_snap_onto_a_grid_says_to_build_a_map_or_builds_it_when_asked(
-    wide_and_narrow: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+@pytest.fixture
+def centre_walk(tmp_path: Path) -> tuple[Path, Path]:
+    """The hallways down the middle of ``wide_and_narrow``'s grid, and a walk along them."""
     from hallsnap import HallwayMap, walk_odometry
-    from hallsnap.io import read_path_csv, write_odometry_csv
+    from hallsnap.io import write_map_json, write_odometry_csv
 
-    grid, _ = wide_and_narrow
     centre = HallwayMap.from_records(
         [("A", 2, 3), ("B", 17.75, 3), ("C", 17.75, 17)], [("A", "B"), ("B", "C")]
     )
+    write_map_json(tmp_path / "centre.json", centre)
     odo = tmp_path / "odo.csv"
     write_odometry_csv(odo, walk_odometry(centre, ["A", "B", "C"], rng=np.random.default_rng(0)))
+    return tmp_path / "centre.json", odo
+
+
+def test_snap_onto_a_grid_says_to_build_a_map_or_builds_it_when_asked(
+    wide_and_narrow: tuple[Path, Path],
+    centre_walk: tuple[Path, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from hallsnap.io import read_path_csv
+
+    grid, _ = wide_and_narrow
+    _, odo = centre_walk
     out = tmp_path / "out"
     argv = ["snap", str(grid), str(odo), "--start-pose", "2,3,0", "--no-plot", "--out", str(out)]
     assert run(argv) == 2
@@ -257,3 +270,16 @@ def test_snap_onto_a_grid_says_to_build_a_map_or_builds_it_when_asked(
     readings = tmp_path / "r.csv"
     readings.write_text("t,v\n1.0,3\n")
     assert run(["locate", str(out / "path.csv"), str(readings), "--out", str(out)]) == 0
+
+
+def test_a_snap_without_build_map_leaves_no_built_map_of_an_earlier_one(
+    wide_and_narrow: tuple[Path, Path], centre_walk: tuple[Path, Path], tmp_path: Path
+) -> None:
+    grid, _ = wide_and_narrow
+    centre, odo = centre_walk
+    out = tmp_path / "out"
+    options = [str(odo), "--start-pose", "2,3,0", "--no-plot", "--out", str(out)]
+    assert run(["snap", str(grid), *options, "--build-map"]) == 0
+    assert (out / "built_map.json").is_file()
+    assert run(["snap", str(centre), *options]) == 0
+    assert not (out / "built_map.json").exists()  # not a map of this run's, beside it

@@ -19,6 +19,7 @@ from hallsnap.calibrate import Calibrated, Estimate, calibrate
 from hallsnap.cli.applies import PLAIN, given_needing, settle
 from hallsnap.cli.common import (
     AUTO,
+    BUILT_MAP,
     DEMO_MISMATCH,
     _load_map,
     _plots_available,
@@ -157,7 +158,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     readings = _read_readings(args) if args.readings is not None else None
     match, calibrated = _run(hmap, args.odometry, starts, args)
     ranked = ranked_paths(match, starts, args)
-    with OutputSet(args.out, owns=SNAP_FILES + LOCATE_FILES) as files:
+    with OutputSet(args.out, owns=(*SNAP_FILES, *LOCATE_FILES, BUILT_MAP)) as files:
         map_file = write_built_map(files, hmap) if args.build_map else args.map
         summary = write_snap(
             files,
