@@ -424,3 +424,17 @@ def test_geopackage_line_ends_left_blank_name_no_point(tmp_path: Path) -> None:
         ("7", "8"),
         ("8", "n1"),
     ]
+
+
+def test_a_map_in_degrees_is_refused_in_one_plain_line(tmp_path: Path) -> None:
+    line = {"type": "LineString", "coordinates": [[8.0, 50.0], [8.001, 50.0]]}
+    doc = {
+        "type": "FeatureCollection",
+        "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:OGC:1.3:CRS84"}},
+        "features": [{"type": "Feature", "properties": {}, "geometry": line}],
+    }
+    p = tmp_path / "m.geojson"
+    p.write_text(json.dumps(doc))
+    with pytest.raises(MapError) as refused:
+        read_map(p)
+    assert str(refused.value).startswith(f"{p}: crs: coordinates in longitude and latitude")

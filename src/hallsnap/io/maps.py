@@ -191,11 +191,12 @@ def read_map_placement(path: str | os.PathLike[str]) -> Placement:
 
 
 def _geojson_placement(doc: Any, where: str) -> Placement:
+    """The placement of a GeoJSON document's ``crs``; ``where`` (may be empty) names it."""
     crs = doc.get("crs") if isinstance(doc, dict) else None
     name = (crs.get("properties") or {}).get("name") if isinstance(crs, dict) else None
     if name is None:
         return Placement.local()
-    return check_map_crs(str(name), f"{where}: crs")
+    return check_map_crs(str(name), f"{where}: crs" if where else "crs")
 
 
 def _from_geojson(doc: dict[str, Any], *, default_name: str) -> HallwayMap:
