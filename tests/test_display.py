@@ -50,7 +50,19 @@ def test_breaks_and_the_ends_of_stretches_without_a_position_are_kept() -> None:
     y = np.zeros_like(x)
     x[400:500] = np.nan
     keep = thin_line(x, y, breaks=np.array([250]), even_points=0)
-    assert keep.tolist() == [0, 250, 399, 500, 1000]
+    assert keep.tolist() == [0, 250, 399, 400, 500, 1000]  # 400: the line breaks there
+
+
+@pytest.mark.parametrize("even_points", [0, 4, 4_000])
+def test_a_line_drawn_through_the_samples_kept_breaks_where_there_is_no_position(
+    even_points: int,
+) -> None:
+    x, y = _wander(20_000, 5)
+    for a, b in ((3_000, 3_040), (9_000, 12_000), (15_000, 15_001)):
+        x[a:b] = np.nan
+    keep = thin_line(x, y, even_points=even_points)
+    for a, b in ((3_000, 3_040), (9_000, 12_000), (15_000, 15_001)):
+        assert np.any((keep >= a) & (keep < b)), (a, b)  # a NaN kept: the line breaks
 
 
 @pytest.mark.parametrize("n", [0, 1, 2])

@@ -6,14 +6,15 @@ keeps the samples that carry the line's *shape*, and some evenly spread in time 
 pointing anywhere along it finds a sample near by:
 
 1. every ``k``-th sample, down to at most :data:`PRE_THIN_POINTS` (200,000), keeping the
-   first and last of every stretch of finite positions (a sample without a position is a
-   break in the line) and every break the caller names;
+   first and last of every stretch of finite positions and every break the caller names;
 2. of those, the Ramer-Douglas-Peucker vertices (as :func:`hallsnap.chords.simplify_track`
    finds them, but all pieces split at once in numpy: fast on noisy tracks) within
    :data:`SHAPE_TOLERANCE` of the line's extent (1/5000: a tenth of a pixel of a line
    drawn 500 pixels across), the tolerance doubled until at most ``max_points`` remain;
 3. and :data:`EVEN_POINTS` (4,000) samples evenly spread over the log (vertices from the
-   start of step 2, so that its pieces are short).
+   start of step 2, so that its pieces are short);
+4. and the first sample of every stretch without a position: a line drawn through the
+   samples kept breaks there, as it does through all of them, rather than bridging it.
 
 Examples
 --------
@@ -68,17 +69,20 @@ def thin_line(
     -------
     ndarray of int
         At most ``max_points + even_points + len(breaks)`` indices, roughly (the ends of
-        stretches of finite positions are kept too).
+        stretches of finite positions, and the first sample of each stretch between them,
+        are kept too).
     """
     n = x.size
     if n == 0:
         return np.zeros(0, dtype=np.int64)
     step = max(1, -(-n // PRE_THIN_POINTS))
-    edges = _stretch_ends(np.isfinite(x) & np.isfinite(y))
+    finite = np.isfinite(x) & np.isfinite(y)
+    edges = _stretch_ends(finite)
     even = np.linspace(0, n - 1, min(even_points, n)).round().astype(np.int64)
     forced = np.union1d(edges, even if breaks is None else np.union1d(even, breaks))
     coarse = np.union1d(np.arange(0, n, step), forced)
-    return _shape(x, y, coarse, forced.astype(np.int64), max_points)
+    shape = _shape(x, y, coarse, forced.astype(np.int64), max_points)
+    return np.union1d(shape, _gap_starts(finite)).astype(np.int64)
 
 
 def _stretch_ends(finite: NDArray[np.bool_]) -> IntArray:
@@ -87,6 +91,12 @@ def _stretch_ends(finite: NDArray[np.bool_]) -> IntArray:
     starts = np.r_[0, change + 1]
     ends = np.r_[change, finite.size - 1]
     return np.union1d(starts[finite[starts]], ends[finite[ends]]).astype(np.int64)
+
+
+def _gap_starts(finite: NDArray[np.bool_]) -> IntArray:
+    """The first sample of every stretch without a position."""
+    starts = np.r_[0, np.flatnonzero(np.diff(finite.astype(np.int8))) + 1]
+    return np.asarray(starts[~finite[starts]], dtype=np.int64)
 
 
 def _shape(
