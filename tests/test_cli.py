@@ -824,3 +824,20 @@ def test_an_output_without_its_package_is_refused_before_the_snap(
     err = capsys.readouterr().err
     assert err == f"error: --save-as {kind} needs {package}: pip install 'hallsnap[{extra}]'\n"
     assert not out.exists()
+
+
+def test_a_run_on_a_bundled_map_records_its_file_for_locate(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from importlib import resources
+
+    monkeypatch.chdir(tmp_path)  # no file called "office" here: the bundled map
+    data = resources.files("hallsnap") / "data"
+    with resources.as_file(data) as folder:
+        odometry, readings = folder / "demo_odometry.csv", folder / "demo_readings.csv"
+        argv = ["snap", "office", str(odometry), "--start", "R0C0", "--heading", "0"]
+        assert main([*argv, "--no-plot", "--out", "out"]) == 0
+        summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+        assert Path(summary["map_file"]).is_file()
+        assert main(["locate", "out/path.csv", str(readings), "--out", "located"]) == 0
+    assert (tmp_path / "located" / "readings.csv").is_file()

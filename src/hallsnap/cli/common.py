@@ -125,13 +125,20 @@ def _positive(text: str) -> float:
     return value
 
 
-def _load_map(text: str | Path) -> HallwayMap:
-    """A map file, or one of the bundled maps by name."""
+def _map_file(text: str | Path) -> Path:
+    """The file of a map given by path, or by a bundled map's name (its file in the package).
+
+    ``summary.json`` records it, so that ``locate`` and ``view`` find the map again.
+    """
     name = str(text)
     if name in BUNDLED and not Path(name).exists():
-        with resources.as_file(resources.files("hallsnap") / "data" / f"{name}.json") as p:
-            return read_map(p)
-    return read_map(Path(name))
+        return Path(str(resources.files("hallsnap") / "data" / f"{name}.json"))
+    return Path(name)
+
+
+def _load_map(text: str | Path) -> HallwayMap:
+    """A map file, or one of the bundled maps by name."""
+    return read_map(_map_file(text))
 
 
 def _wrote(files: OutputSet) -> str:

@@ -22,6 +22,7 @@ from hallsnap.cli.common import (
     BUILT_MAP,
     DEMO_MISMATCH,
     _load_map,
+    _map_file,
     _plots_available,
     _wrote,
 )
@@ -159,7 +160,7 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
     match, calibrated = _run(hmap, args.odometry, starts, args)
     ranked = ranked_paths(match, starts, args)
     with OutputSet(args.out, owns=(*SNAP_FILES, *LOCATE_FILES, BUILT_MAP)) as files:
-        map_file = write_built_map(files, hmap) if args.build_map else args.map
+        map_file = write_built_map(files, hmap) if args.build_map else _map_file(args.map)
         summary = write_snap(
             files,
             hmap,
