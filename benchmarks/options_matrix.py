@@ -28,8 +28,9 @@ error, the share within 2 m of all keyframes and of those on corridors (within 1
 hallway of the *original* map, so that every marking is scored on the same keyframes).
 The time is the whole command's (wall clock, and this process's CPU time, which a busy
 machine inflates less), the median of ``--repeat`` runs, after one untimed warm-up run
-(``--excursions`` on the first log and marking: imports, numba's cached search loops).  ``summary.json`` says what the
-run did (excursions tried and kept, calibration accepted, the start found).
+(``--excursions`` on the first log and marking: imports, numba's cached search loops).
+``summary.json`` says what the run did (excursions tried and kept, calibration accepted,
+the start found).
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ Examples
 >>> import numpy as np
 >>> from hallsnap import HallwayMap
 >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 20, 0)], [("A", "B")])
->>> cut = with_cuts(hmap, {0: [5.0, 12.5]}, kind="d")
+>>> cut = with_cuts(hmap, {0: [5.0, 12.5]}, kinds={0: "d"})
 >>> cut.ids, cut.hallway_lengths_m().tolist()
 (('A', 'B', 'A-B.d1', 'A-B.d2'), [5.0, 7.5, 7.5])
 >>> moved = jittered(hmap, np.random.default_rng(0))
@@ -166,10 +166,13 @@ def random_cuts(length_m: float, rng: np.random.Generator) -> list[float]:
     return out
 
 
-def with_cuts(hmap: HallwayMap, cuts: Mapping[int, Sequence[float]], *, kind: str) -> HallwayMap:
+def with_cuts(
+    hmap: HallwayMap, cuts: Mapping[int, Sequence[float]], *, kinds: Mapping[int, str]
+) -> HallwayMap:
     """``hmap`` with hallway ``k`` cut at ``cuts[k]`` (metres from its first end).
 
-    A new node is named ``<first>-<second>.<kind><n>``, numbered from the first end.
+    A new node is named ``<first>-<second>.<kind><n>``, ``kinds[k]`` its kind, numbered
+    from the first end.
     """
     xy = hmap.xy_m.tolist()
     rows = [(i, float(x), float(y)) for i, (x, y) in zip(hmap.ids, xy, strict=True)]
@@ -180,7 +183,7 @@ def with_cuts(hmap: HallwayMap, cuts: Mapping[int, Sequence[float]], *, kind: st
         length = float(np.hypot(*(q - p)))
         for n, at in enumerate(sorted(cuts.get(k, ())), start=1):
             x, y = p + (q - p) * (at / length)
-            chain.append(f"{ids[0]}-{ids[1]}.{kind}{n}")
+            chain.append(f"{ids[0]}-{ids[1]}.{kinds[k]}{n}")
             rows.append((chain[-1], float(x), float(y)))
         chain.append(ids[1])
         halls += list(itertools.pairwise(chain))
@@ -194,7 +197,7 @@ def jittered(hmap: HallwayMap, rng: np.random.Generator) -> HallwayMap:
 
 def _directions(rng: np.random.Generator, n: int) -> FloatArray:
     phi = rng.uniform(0.0, 2 * np.pi, n)
-    return JITTER_M * np.column_stack([np.cos(phi), np.sin(phi)])
+    return np.asarray(JITTER_M * np.column_stack([np.cos(phi), np.sin(phi)]), dtype=np.float64)
 
 
 def _moved(hmap: HallwayMap, by: FloatArray) -> HallwayMap:
@@ -228,7 +231,8 @@ def pieces(hmap: HallwayMap, gt: FloatArray, rng: np.random.Generator) -> Hallwa
     door = doorway_cuts(hmap, doorways(hmap, gt))
     lengths = hmap.hallway_lengths_m()
     spare = {k: random_cuts(float(lengths[k]), rng) for k in range(len(lengths)) if k not in door}
-    return with_cuts(with_cuts(hmap, door, kind="d"), spare, kind="r")
+    kinds = {k: "d" if k in door else "r" for k in range(len(lengths))}
+    return with_cuts(hmap, {**door, **spare}, kinds=kinds)
 
 
 def path_of(log: str, marking: str, folder: Path = FOLDER) -> Path:

@@ -50,6 +50,7 @@ import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from enum import Enum
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -455,7 +456,7 @@ class _Track:
     spin: NDArray[np.bool_]  # a step of a pedestrian's turn on the spot
 
 
-def _join(first: tuple[float, ...], chunks: list[tuple[FloatArray, ...]]) -> _Track:
+def _join(first: tuple[float, ...], chunks: Sequence[tuple[NDArray[Any], ...]]) -> _Track:
     """A track from its first sample ``(x, y, heading)`` and per-piece chunks of
     ``(dt, x, y, heading, s, piece, progress, spin)``."""
     cols = [np.concatenate([c[k] for c in chunks]) for k in range(8)]
@@ -477,7 +478,8 @@ def _drive(path: list[_Piece], motion: Motion, rng: np.random.Generator) -> _Tra
     dt = 1.0 / motion.rate_hz
     runs = max(p.run for p in path) + 1
     speed = motion.speed_mps * (1 + rng.uniform(-motion.speed_spread, motion.speed_spread, runs))
-    chunks, travelled = [], 0.0
+    chunks: list[tuple[NDArray[Any], ...]] = []
+    travelled = 0.0
     for k, p in enumerate(path):
         if p.length_m <= 0 and not p.turn_rad:
             continue
@@ -509,7 +511,7 @@ def _drive(path: list[_Piece], motion: Motion, rng: np.random.Generator) -> _Tra
 
 def _walk(path: list[_Piece], motion: Motion, rng: np.random.Generator) -> _Track:
     """A pedestrian along ``path``: a sample per step, at about ``motion.rate_hz``."""
-    chunks: list[tuple[FloatArray, ...]] = []
+    chunks: list[tuple[NDArray[Any], ...]] = []
     travelled = 0.0
     group: list[int] = []
     for k, p in enumerate([*path, None]):

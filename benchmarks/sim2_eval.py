@@ -56,6 +56,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.special import ndtr  # type: ignore[import-untyped]
 
 import hallsnap
@@ -74,6 +75,7 @@ import raw_ceiling  # next to this script
 import sim2
 from readme_tables import README, write_between_markers
 
+FloatArray = NDArray[np.float64]
 README_KEY = "sim2_eval"
 GENERATORS = ("hallsnap", "vehicle", "pedestrian")
 NOISE = {"paper": (0.25, 0.8), "mild": (0.10, 0.3)}
@@ -188,7 +190,7 @@ def true_runs(hmap: HallwayMap, walk: list[int]) -> list[float]:
     return [float(lengths[a:b].sum()) for a, b in itertools.pairwise(starts)]
 
 
-def per_run_density(total_m: float, alpha: float, fit: MotionFit) -> tuple[np.ndarray, ...]:
+def per_run_density(total_m: float, alpha: float, fit: MotionFit) -> tuple[FloatArray, FloatArray]:
     """log p(logged length) of a run of ``total_m``: ``U(+-alpha)`` of it, then the fit."""
     sigma = fit.share * total_m + fit.metres
     lo, hi = total_m * (1 - alpha) + fit.bias_m, total_m * (1 + alpha) + fit.bias_m
@@ -197,11 +199,13 @@ def per_run_density(total_m: float, alpha: float, fit: MotionFit) -> tuple[np.nd
         density = np.exp(-0.5 * ((x - lo) / sigma) ** 2) / (sigma * np.sqrt(2 * np.pi))
     else:
         density = (ndtr((x - lo) / sigma) - ndtr((x - hi) / sigma)) / (hi - lo)
-    return x, np.log(np.maximum(density, 1e-300))
+    return x, np.asarray(np.log(np.maximum(density, 1e-300)), dtype=np.float64)
 
 
 @functools.cache
-def run_model(generator: str, map_name: str, noise: str, fit_walks: int, hallways: int) -> object:
+def run_model(
+    generator: str, map_name: str, noise: str, fit_walks: int, hallways: int
+) -> raw_ceiling.RunModel:
     """raw_ceiling's model for the cell: as it is for ``hallsnap``, per run for sim2."""
     hmap = bundled(map_name)
     alpha = NOISE[noise][0]
