@@ -32,10 +32,10 @@ from hallsnap.io import read_map, write_map_json
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import remarked  # next to this script
-from readme_tables import write_between_markers
+from readme_table import replace_section
 from real_data import DATA, LOGS, load_csv
 
-README_KEY = "remarked"
+SECTION = "remarked"
 
 
 def map_check(path: Path) -> list[str]:
@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     table = "\n".join(rows)
     print(table)
     if not args.check and not failed and args.out == remarked.FOLDER:
-        write_between_markers(remarked.FOLDER / "README.md", README_KEY, table)
+        replace_section(remarked.FOLDER / "README.md", SECTION, table)
     return 1 if failed else 0
 
 

@@ -37,8 +37,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import datetime
 import io
 import json
+import os
 import sys
 import tempfile
 import time
@@ -49,18 +51,20 @@ from typing import Any
 
 import numpy as np
 
+import hallsnap
 from hallsnap import HallwayMap
 from hallsnap.cli import main as hallsnap_main
 from hallsnap.io import read_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import remarked  # next to this script
-from readme_tables import README, write_between_markers
+from readme_table import replace_section
 from real_data import DATA, LOGS, Log, load_log
 from real_logs import Score, score
 
 Argv = Callable[[Log, HallwayMap], list[str]]
-README_KEY = "options_matrix"
+SECTION = "options-matrix"
+README = Path(__file__).resolve().parent / "README.md"
 
 
 def start_pose(log: Log, _: HallwayMap) -> list[str]:
@@ -229,6 +233,15 @@ def details(runs: list[Run]) -> list[str]:
     return rows
 
 
+def measured() -> str:
+    """When and on what: the date, hallsnap's version, the machine's load."""
+    load = os.getloadavg()[0]
+    return (
+        f"Measured {datetime.date.today()} (hallsnap {hallsnap.__version__}; load average "
+        f"{load:.1f} on {os.cpu_count()} cores)."
+    )
+
+
 def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--logs", default=",".join(LOGS), help="comma-separated, of " + ",".join(LOGS))
@@ -267,10 +280,10 @@ def main(argv: list[str] | None = None) -> int:
                     r = run_one(log, marking, option, odometry, work, args.repeat)
                     print(f"{name} {marking} {option}: {cell(r)} ({r.did})", file=sys.stderr)
                     runs.append(r)
-    table = "\n".join([*pivot(runs, args.markings), "", *details(runs)])
+    table = "\n".join([measured(), "", *pivot(runs, args.markings), "", *details(runs)])
     print(table)
     if args.readme:
-        write_between_markers(README, README_KEY, table)
+        replace_section(README, SECTION, table)
     return 0 if all(r.code == 0 for r in runs) else 1
 
 

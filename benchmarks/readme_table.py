@@ -26,4 +26,5 @@ def replace_section(readme: Path, name: str, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=readme.parent, prefix=".readme-", suffix=".tmp")
     with os.fdopen(fd, "w", encoding="utf-8") as f:
         f.write(new)
+    Path(tmp).chmod(readme.stat().st_mode & 0o777 if readme.exists() else 0o644)  # not 0600
     Path(tmp).replace(readme)

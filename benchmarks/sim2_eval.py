@@ -44,8 +44,10 @@ spread: sim2's own is about 0.03 rad).  It has no rooms, so it is left out with 
 from __future__ import annotations
 
 import argparse
+import datetime
 import functools
 import itertools
+import os
 import sys
 import time
 from collections.abc import Iterator
@@ -73,10 +75,11 @@ from hallsnap.simulate import random_walk, walk_headings
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import raw_ceiling  # next to this script
 import sim2
-from readme_tables import README, write_between_markers
+from readme_table import replace_section
 
 FloatArray = NDArray[np.float64]
-README_KEY = "sim2_eval"
+SECTION = "sim2-eval"
+README = Path(__file__).resolve().parent / "README.md"
 GENERATORS = ("hallsnap", "vehicle", "pedestrian")
 NOISE = {"paper": (0.25, 0.8), "mild": (0.10, 0.3)}
 ROOMS = ("no", "yes")
@@ -325,6 +328,15 @@ def table(results: dict[Cell, list[Outcome]]) -> list[str]:
     return lines
 
 
+def measured() -> str:
+    """When and on what: the date, hallsnap's version, the machine's load."""
+    load = os.getloadavg()[0]
+    return (
+        f"Measured {datetime.date.today()} (hallsnap {hallsnap.__version__}; load average "
+        f"{load:.1f} on {os.cpu_count()} cores)."
+    )
+
+
 def parse(argv: list[str] | None) -> Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--walks", type=int, default=8, help="walks per cell (default 8)")
@@ -383,10 +395,10 @@ def main(argv: list[str] | None = None) -> int:
     ]
     if fits:
         notes.append("sim2's motion fits for the MAP decoder: " + "; ".join(fits) + ".")
-    text = "\n".join(lines + notes)
+    text = "\n".join([measured(), "", *lines, *notes])
     print(text)
     if args.readme:
-        write_between_markers(README, README_KEY, text)
+        replace_section(README, SECTION, text)
     return 0
 
 

@@ -20,7 +20,6 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import make_remarked  # noqa: E402 (benchmarks/ is put on the path above)
 import options_matrix  # noqa: E402
-import readme_tables  # noqa: E402
 import remarked  # noqa: E402
 import sim2  # noqa: E402
 import sim2_eval  # noqa: E402
@@ -33,9 +32,7 @@ CORRIDOR = HallwayMap.from_records(
 )
 
 
-@pytest.mark.parametrize(
-    "module", ["remarked", "readme_tables", "sim2", "make_remarked", "sim2_eval"]
-)
+@pytest.mark.parametrize("module", ["remarked", "sim2", "make_remarked", "sim2_eval"])
 def test_the_benchmark_modules_examples_run(module: str) -> None:
     found = doctest.testmod(importlib.import_module(module))
     assert found.failed == 0
@@ -259,20 +256,11 @@ def test_the_map_decoder_finds_a_noise_free_sim2_walk() -> None:
 # -- tables in the README ---------------------------------------------------------------------
 
 
-def test_a_table_goes_between_its_markers_and_nowhere_else(tmp_path: Path) -> None:
-    readme = tmp_path / "README.md"
-    readme.write_text("a\n<!-- BEGIN t -->\nold\n<!-- END t -->\nb\n")
-    readme_tables.write_between_markers(readme, "t", "new\n")
-    assert readme.read_text() == "a\n<!-- BEGIN t -->\nnew\n<!-- END t -->\nb\n"
-    with pytest.raises(ValueError, match="expected one '<!-- BEGIN u -->'"):
-        readme_tables.write_between_markers(readme, "u", "x")
-    assert readme.read_text() == "a\n<!-- BEGIN t -->\nnew\n<!-- END t -->\nb\n"
-
-
 def test_the_benchmarks_readme_holds_every_harness_table() -> None:
-    text = readme_tables.README.read_text(encoding="utf-8")
-    for key in (options_matrix.README_KEY, sim2_eval.README_KEY):
-        begin, end = readme_tables.markers(key)
-        assert text.count(begin) == 1
-        assert text.count(end) == 1
+    text = options_matrix.README.read_text(encoding="utf-8")
+    for section in (options_matrix.SECTION, sim2_eval.SECTION):
+        assert text.count(f"<!-- begin {section} -->") == 1
+        assert text.count(f"<!-- end {section} -->") == 1
+    folder = remarked.FOLDER / "README.md"
+    assert folder.read_text(encoding="utf-8").count("<!-- begin remarked -->") == 1
     assert read_map(remarked.path_of("fr079", "doorways")).name == "fr079-doorways"
