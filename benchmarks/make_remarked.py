@@ -12,7 +12,9 @@ with :func:`hallsnap.io.read_map`, and checked with ``hallsnap map check`` (in-p
 which must report no more problems of any kind than it does for the original map.  With
 ``--check`` the maps are made again and compared with the committed files (they must be
 the same, node for node), and nothing is written.  The summary table goes to stdout and,
-unless ``--check``, into ``benchmarks/data/remarked/README.md`` between its markers.
+unless ``--check``, into ``benchmarks/data/remarked/README.md`` between its markers; its
+last two columns are the segmentation thresholds ``snap_odometry`` derives from each map
+(:func:`hallsnap.pipeline.turn_threshold_rad` and :func:`~hallsnap.pipeline.merge_length_m`).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import numpy as np
 from hallsnap import HallwayMap
 from hallsnap.cli import main as hallsnap_main
 from hallsnap.io import read_map, write_map_json
+from hallsnap.pipeline import merge_length_m, turn_threshold_rad
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import remarked  # next to this script
@@ -87,7 +90,8 @@ def summary_row(log: str, marking: str, hmap: HallwayMap, original: HallwayMap) 
     lengths = hmap.hallway_lengths_m()
     return (
         f"| {log} | {marking} | {len(hmap)} | {len(hmap.hallways)} | "
-        f"{lengths.min():.2f} m | {bends.max() if bends.size else 0.0:.1f}° | {moved:.2f} m |"
+        f"{lengths.min():.2f} m | {bends.max() if bends.size else 0.0:.1f}° | {moved:.2f} m | "
+        f"{np.degrees(turn_threshold_rad(hmap)):.1f}° | {merge_length_m(hmap):.2f} m |"
     )
 
 
@@ -95,8 +99,8 @@ def run(logs: list[str], data: Path, folder: Path, *, check_only: bool) -> tuple
     """Make (and unless ``check_only`` write) every re-marking; the table and an exit code."""
     rows = [
         "| log | marking | nodes | hallways | shortest hallway | largest bend at a new node "
-        "| original nodes moved |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| original nodes moved | turn threshold | merge length |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     failed = 0
     for log in logs:

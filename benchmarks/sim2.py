@@ -35,6 +35,7 @@ Examples
 >>> from hallsnap import HallwayMap
 >>> hmap = HallwayMap.from_records([("A", 0, 0), ("B", 20, 0), ("C", 20, 15)],
 ...                                [("A", "B"), ("B", "C")])
+>>> from dataclasses import replace
 >>> sim = simulate(hmap, [0, 1, 2], rng=np.random.default_rng(0), errors=NO_ERRORS,
 ...                motion=replace(VEHICLE, wobble_rad=0.0), sensor=NO_SENSOR)
 >>> x, y, _ = sim.odometry.dead_reckon(0.0, 0.0, 0.0)
@@ -48,7 +49,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
@@ -63,6 +64,7 @@ __all__ = [
     "NO_ERRORS",
     "NO_SENSOR",
     "PEDESTRIAN",
+    "PEDESTRIAN_SENSOR",
     "VEHICLE",
     "Corner",
     "Errors",
@@ -72,8 +74,8 @@ __all__ = [
     "Sensor",
     "SimWalk",
     "hallsnap_walk",
+    "off_map_m",
     "plan_rooms",
-    "replace",
     "simulate",
     "tour",
 ]
@@ -235,7 +237,8 @@ class Corner:
     """A corner of a tour: where it is, and a key naming the place (equal keys, same place).
 
     ``key`` is ``("node", i)`` for intersection ``i`` of the map, ``("door", room, k)``,
-    ``("inside", room, k)`` (a step inside door ``k``) or ``("wander", visit, j)``.
+    ``("inside", room, k)`` (a step inside door ``k``) or ``("wander", room, j)`` (the
+    ``j``-th point of the room's visit), ``room`` being its hallway's row.
     """
 
     xy: tuple[float, float]
@@ -259,6 +262,8 @@ class SimWalk:
         Samples taken in a room (off the map).
     visits : int
         Room visits.
+    rooms : tuple of Room
+        The rooms planned beside the walk's hallways.
     """
 
     walk: list[int]
@@ -367,8 +372,8 @@ def _wander(hmap: HallwayMap, room: Room, rng: np.random.Generator) -> list[Corn
     for j in range(int(rng.integers(1, 4))):
         u = rng.uniform(room.along_m[0] + 0.5, room.along_m[1] - 0.5)
         v = rng.uniform(CORRIDOR_HALF_M + 1.0, CORRIDOR_HALF_M + room.depth_m - 0.5)
-        key = ("wander", room.hallway, j, float(u))
-        out.append(Corner(_xy(a + along * u + side * v), key, in_room=True))
+        xy = _xy(a + along * u + side * v)
+        out.append(Corner(xy, ("wander", room.hallway, j), in_room=True))
     return out
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import doctest
 import importlib
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -134,7 +135,7 @@ def test_without_errors_a_vehicle_log_retraces_the_truth_rooms_and_all() -> None
         walk,
         rng=rng,
         errors=sim2.NO_ERRORS,
-        motion=sim2.replace(sim2.VEHICLE, wobble_rad=0.0),
+        motion=replace(sim2.VEHICLE, wobble_rad=0.0),
         sensor=sim2.NO_SENSOR,
         rooms=rooms,
     )
@@ -149,7 +150,7 @@ def test_without_errors_a_walker_logs_nominal_strides_along_the_path() -> None:
     rng = np.random.default_rng(3)
     walk = [0, 1, 3, 1, 2]
     rooms = sim2.plan_rooms(CORRIDOR, walk, rng, share=1.0)
-    motion = sim2.replace(sim2.PEDESTRIAN, stride_spread=0.0)
+    motion = replace(sim2.PEDESTRIAN, stride_spread=0.0)
     sim = sim2.simulate(
         CORRIDOR,
         walk,
@@ -184,7 +185,7 @@ def test_a_straight_run_through_collinear_hallways_has_one_motion_error() -> Non
         [0, 1, 2],
         rng=np.random.default_rng(1),
         errors=sim2.Errors(0.25, 0.0),
-        motion=sim2.replace(sim2.VEHICLE, wobble_rad=0.0, stop_probability=0.0),
+        motion=replace(sim2.VEHICLE, wobble_rad=0.0, stop_probability=0.0),
         sensor=sim2.NO_SENSOR,
     )
     moving = np.hypot(np.diff(sim.x), np.diff(sim.y)) > 0
