@@ -28,7 +28,8 @@ error, the share within 2 m of all keyframes and of those on corridors (within 1
 hallway of the *original* map, so that every marking is scored on the same keyframes).
 The time is the whole command's (wall clock, and this process's CPU time, which a busy
 machine inflates less), the median of ``--repeat`` runs, after one untimed warm-up run
-(``--excursions`` on the first log and marking: imports, numba's cached search loops).
+(the default command, which runs both searches, on the first log and marking: imports,
+numba's cached search loops).
 ``summary.json`` says what the run did (excursions tried and kept, calibration accepted,
 the start found).
 """
@@ -274,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
             log = load_log(name, args.data)
             odometry = write_odometry(log, work)
             if name == args.logs[0]:  # warm-up, untimed: imports, numba's cached loops
-                run_one(log, args.markings[0], "excursions", odometry, work, 1)
+                run_one(log, args.markings[0], "default", odometry, work, 1)
             for marking in args.markings:
                 for option in args.options:
                     r = run_one(log, marking, option, odometry, work, args.repeat)
