@@ -38,10 +38,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import datetime
 import io
 import json
-import os
 import sys
 import tempfile
 import time
@@ -52,14 +50,13 @@ from typing import Any
 
 import numpy as np
 
-import hallsnap
 from hallsnap import HallwayMap
 from hallsnap.cli import main as hallsnap_main
 from hallsnap.io import read_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import remarked  # next to this script
-from readme_table import replace_section
+from readme_table import measured, replace_section
 from real_data import DATA, LOGS, Log, load_log
 from real_logs import Score, score
 
@@ -232,15 +229,6 @@ def details(runs: list[Run]) -> list[str]:
             f"{r.wall_s:.2f} s | {r.cpu_s:.2f} s | {r.did} |"
         )
     return rows
-
-
-def measured() -> str:
-    """When and on what: the date, hallsnap's version, the machine's load."""
-    load = os.getloadavg()[0]
-    return (
-        f"Measured {datetime.date.today()} (hallsnap {hallsnap.__version__}; load average "
-        f"{load:.1f} on {os.cpu_count()} cores)."
-    )
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:

@@ -7,9 +7,12 @@ gets the section appended at its end.
 
 from __future__ import annotations
 
+import datetime
 import os
 import tempfile
 from pathlib import Path
+
+import hallsnap
 
 
 def replace_section(readme: Path, name: str, text: str) -> None:
@@ -28,3 +31,11 @@ def replace_section(readme: Path, name: str, text: str) -> None:
         f.write(new)
     Path(tmp).chmod(readme.stat().st_mode & 0o777 if readme.exists() else 0o644)  # not 0600
     Path(tmp).replace(readme)
+
+
+def measured() -> str:
+    """A line saying when and on what a table was measured: date, version, the load."""
+    return (
+        f"Measured {datetime.date.today()} (hallsnap {hallsnap.__version__}; load average "
+        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)."
+    )

@@ -44,10 +44,8 @@ spread: sim2's own is about 0.03 rad).  It has no rooms, so it is left out with 
 from __future__ import annotations
 
 import argparse
-import datetime
 import functools
 import itertools
-import os
 import sys
 import time
 from collections.abc import Iterator
@@ -75,7 +73,7 @@ from hallsnap.simulate import random_walk, walk_headings
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import raw_ceiling  # next to this script
 import sim2
-from readme_table import replace_section
+from readme_table import measured, replace_section
 
 FloatArray = NDArray[np.float64]
 SECTION = "sim2-eval"
@@ -326,15 +324,6 @@ def table(results: dict[Cell, list[Outcome]]) -> list[str]:
     ]
     lines += [row(cell, found) for cell, found in results.items()]
     return lines
-
-
-def measured() -> str:
-    """When and on what: the date, hallsnap's version, the machine's load."""
-    load = os.getloadavg()[0]
-    return (
-        f"Measured {datetime.date.today()} (hallsnap {hallsnap.__version__}; load average "
-        f"{load:.1f} on {os.cpu_count()} cores)."
-    )
 
 
 def parse(argv: list[str] | None) -> Namespace:
