@@ -13,7 +13,9 @@ from hallsnap import walk_odometry
 from hallsnap.cli import main
 from hallsnap.io import read_path_csv, write_map_json, write_odometry_csv
 
+MANIFEST = ".hallsnap-outputs.json"  # what hallsnap wrote in the folder
 OUTPUTS = [
+    MANIFEST,
     "intersections.geojson",
     "path.csv",
     "path.geojson",
@@ -281,6 +283,7 @@ def test_a_new_run_removes_stale_outputs(grid_files: tuple[Path, Path], tmp_path
         main(["snap", *map(str, grid_files), "--start", "00", "--out", str(out), "--no-plot"]) == 0
     )
     assert sorted(p.name for p in out.iterdir()) == [
+        MANIFEST,
         "intersections.geojson",
         "path.csv",
         "path.geojson",
@@ -369,7 +372,7 @@ def test_locate_after_snap_finds_the_map_in_the_summary(
     assert "located 2 of 3 readings; 1 after path" in printed
     assert "lux: 300 to 310 lx" in printed
     names = sorted(p.name for p in (tmp_path / "loc").iterdir())
-    assert names == ["readings.csv", "readings.geojson", "values.png"]
+    assert names == [MANIFEST, "readings.csv", "readings.geojson", "values.png"]
     rows = (tmp_path / "loc" / "readings.csv").read_text().splitlines()
     assert rows[1].startswith("1.0,300,")
     assert rows[1] == "1.0,300,1.0000,0.0000,00,01,1.0000,ok"
@@ -754,7 +757,12 @@ def test_a_small_study_writes_its_tables(
         )
         == 0
     )
-    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "study.png", "summary.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        MANIFEST,
+        "results.csv",
+        "study.png",
+        "summary.csv",
+    ]
     rows = (out / "results.csv").read_text().splitlines()
     assert rows[0] == "alpha,beta,iteration,method,success,time_s,consistent_walks"
     assert len(rows) == 1 + 4 * 3 * 3

@@ -16,7 +16,10 @@ Examples
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import os
+import signal
 import sys
 import warnings
 from collections.abc import Callable
@@ -69,7 +72,7 @@ def start(job: Callable[..., Any], *args: Any) -> Job:
         return Job()
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
-    child = context.Process(target=_child, args=(send, job, args), daemon=True)
+    child = context.Process(target=_child, args=(send, os.getpid(), job, args), daemon=True)
     with warnings.catch_warnings():
         # The child only draws and writes one file.  The parent's other threads are
         # numpy's idle BLAS workers, which hold no lock the child needs.
@@ -79,7 +82,22 @@ def start(job: Callable[..., Any], *args: Any) -> Job:
     return Job(child, receive)
 
 
-def _child(send: Any, job: Callable[..., Any], args: tuple[Any, ...]) -> None:
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies
+
+
+def _die_with_parent(parent: int) -> None:
+    """Have the kernel kill this process when ``parent`` dies (Linux)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not glibc or musl
+        return
+    if os.getppid() != parent:  # it died before the request was made
+        os._exit(1)
+
+
+def _child(send: Any, parent: int, job: Callable[..., Any], args: tuple[Any, ...]) -> None:
+    _die_with_parent(parent)
     try:
         job(*args)
     except Exception as err:  # noqa: BLE001 - every failure goes back to the parent

@@ -80,14 +80,18 @@ class Evaluation:
     def __len__(self) -> int:
         return int(self.t.size)
 
-    def as_dict(self) -> dict[str, float | int]:
-        """The summary numbers, for JSON: samples, covered, and the statistics."""
+    def as_dict(self) -> dict[str, float | int | None]:
+        """The summary numbers, for JSON: samples, covered, and the statistics.
+
+        The median and 90th percentile are ``None`` (JSON ``null``) when nothing is
+        covered: JSON has no NaN.
+        """
         return {
             "samples": int(self.t.size),
             "covered": int(np.isfinite(self.error_m).sum()),
             "coverage": self.coverage,
-            "median_m": self.median_m,
-            "p90_m": self.p90_m,
+            "median_m": None if np.isnan(self.median_m) else self.median_m,
+            "p90_m": None if np.isnan(self.p90_m) else self.p90_m,
             "within_2m": self.within_2m,
             "within_5m": self.within_5m,
             "max_error_m": self.max_error_m,

@@ -41,6 +41,7 @@ IntArray = NDArray[np.int64]
 MIN_HALLWAY_M = 1e-3
 NEAR_M = 0.5  # hallways this much farther than the nearest may still hold a start pose
 TURNAROUND_STRAIGHT_RAD = 1e-6  # a turnaround point's hallways meet at least pi minus this
+MAX_PIECES = 1e9  # turnaround pieces of one hallway: far beyond memory, far below int64
 
 
 A = TypeVar("A", bound=NDArray[Any])
@@ -440,6 +441,11 @@ def _pieces(length: FloatArray, spacing_m: float) -> IntArray:
     if not (np.isfinite(spacing_m) and spacing_m > 0):
         raise MapError(f"spacing_m: expected a positive finite distance, got {spacing_m}")
     pieces = np.where(length >= 2 * spacing_m, np.round(length / spacing_m), 1)
+    if not np.all(pieces <= MAX_PIECES):  # also NaN; beyond, int64 would wrap
+        raise MapError(
+            f"spacing_m: {spacing_m:g} m cuts a hallway of {float(np.max(length)):.3g} m into "
+            f"more than {MAX_PIECES:.0e} pieces"
+        )
     return np.asarray(pieces, dtype=np.int64)
 
 

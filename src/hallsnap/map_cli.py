@@ -3,7 +3,7 @@
 Wired into :mod:`hallsnap.cli` by :func:`add_map_commands` (parsers) and :func:`run_map`
 (dispatch).  Exit codes: 0 done (``check``: no problems), 1 ``check`` found problems,
 2 bad input (raised as :class:`~hallsnap.errors.HallsnapError`, or a bad option value
-rejected by argparse).
+rejected by argparse), 3 ``check`` failed on an internal error (other commands: 1).
 
 Every tuning keyword of :func:`~hallsnap.floorplan.propose_points` and
 :func:`~hallsnap.floorplan.build_map` is an option of ``map propose`` / ``map build``
@@ -29,11 +29,13 @@ from hallsnap.floorplan import (
     read_walls,
     write_points_geojson,
 )
+from hallsnap.io.atomic import check_not_input, open_atomic
 from hallsnap.io.maps import read_map, write_map
 
 __all__ = ["add_map_commands", "run_map"]
 
 _Option = tuple[bool, str, str]
+MAX_TUNING = 1e4  # every tuning distance (m) or area (m²): far beyond any building's
 
 # keyword -> (whether 0 is allowed, metavar, help).  Zero is allowed only where the
 # function treats it as "off"; every other distance or area must be positive.
@@ -82,12 +84,14 @@ def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         required=True,
         help="map to write: hallsnap JSON, or GeoJSON if it ends in .geojson",
     )
+    _add_force(build)
     _add_tuning(build, build_map, _BUILD)
     propose = msub.add_parser(
         "propose", parents=[common], help="suggest intersection points from a grid"
     )
     propose.add_argument("--grid", type=Path, required=True, help="ROS map_server YAML")
     propose.add_argument("-o", "--out", type=Path, required=True, help="points GeoJSON to write")
+    _add_force(propose)
     _add_tuning(propose, propose_points, _PROPOSE)
     show = msub.add_parser("show", parents=[common], help="draw a map (over its floor plan)")
     show.add_argument("map", type=Path, help="hallway map (hallsnap JSON, GeoJSON or GeoPackage)")
@@ -95,15 +99,27 @@ def add_map_commands(sub: Any, common: argparse.ArgumentParser) -> None:
         "--grid", type=Path, help="ROS map_server YAML to draw underneath (default: none)"
     )
     show.add_argument("-o", "--out", type=Path, required=True, help="PNG to write")
+    _add_force(show)
     check = msub.add_parser("check", parents=[common], help="list a map's likely mistakes")
     check.add_argument("map", type=Path, help="hallway map (hallsnap JSON, GeoJSON or GeoPackage)")
+
+
+def _add_force(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--force", action="store_true", help="write the output even over one of the inputs"
+    )
+
+
+def _inputs_of(args: argparse.Namespace) -> list[Path]:
+    """The files a map command reads (the image a grid's YAML names aside)."""
+    return [p for p in (getattr(args, k, None) for k in ("grid", "walls", "points", "map")) if p]
 
 
 def _add_tuning(
     parser: argparse.ArgumentParser, func: Callable[..., object], options: dict[str, _Option]
 ) -> None:
     """One ``--kebab-name`` option per keyword of ``func``, defaulting as ``func`` does."""
-    from hallsnap.cli.common import _non_negative, _positive  # hallsnap.cli imports this module
+    from hallsnap.cli.common import _bounded  # hallsnap.cli imports this module
 
     group = parser.add_argument_group(f"tuning (keywords of {func.__name__})")
     params = inspect.signature(func).parameters
@@ -111,7 +127,7 @@ def _add_tuning(
         group.add_argument(
             f"--{keyword.replace('_', '-')}",
             dest=keyword,
-            type=_non_negative if zero_allowed else _positive,
+            type=_bounded(0.0, MAX_TUNING, low_open=not zero_allowed),
             default=params[keyword].default,
             metavar=metavar,
             help=f"{text}; default %(default)s",
@@ -129,6 +145,7 @@ def run_map(args: argparse.Namespace) -> int:
 
 
 def _build(args: argparse.Namespace) -> int:
+    check_not_input(args.out, _inputs_of(args), force=args.force)
     obstacle = read_occupancy(args.grid) if args.grid else read_walls(args.walls)
     points = read_points(args.points)
     hmap = build_map(points, obstacle, **_tuning(args, _BUILD), name=args.out.stem)
@@ -138,6 +155,7 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _propose(args: argparse.Namespace) -> int:
+    check_not_input(args.out, _inputs_of(args), force=args.force)
     points = propose_points(read_occupancy(args.grid), **_tuning(args, _PROPOSE))
     write_points_geojson(args.out, points)
     print(f"{len(points)} points proposed: wrote {args.out}", file=sys.stderr)
@@ -147,9 +165,11 @@ def _propose(args: argparse.Namespace) -> int:
 def _show(args: argparse.Namespace) -> int:
     from hallsnap.plot import save_map_picture
 
+    check_not_input(args.out, _inputs_of(args), force=args.force)
     hmap = read_map(args.map)
     grid = read_occupancy(args.grid) if args.grid else None
-    save_map_picture(args.out, hmap, grid)
+    with open_atomic(args.out) as f:
+        save_map_picture(f, hmap, grid)
     print(f"wrote {args.out}", file=sys.stderr)
     return 0
 

@@ -30,6 +30,10 @@ __all__ = ["Odometry"]
 
 FloatArray = NDArray[np.float64]
 
+MAX_INCREMENT = 1e8
+"""Largest ``dm`` (m) or ``dr`` (rad) of one sample: beyond it dead reckoning overflows
+(a step of 1e8 m is no odometry, and 1e8 rad sixteen million turns)."""
+
 
 def _as_vector(name: str, values: ArrayLike) -> FloatArray:
     a = np.array(values, dtype=np.float64, copy=True)
@@ -92,6 +96,13 @@ class Odometry:
         problem = first_invalid(t, ("dm", dm), ("dr", dr))
         if problem is not None:
             raise OdometryError(f"sample {problem[0]}: {problem[1]}")
+        for name, a in (("dm", dm), ("dr", dr)):
+            if np.abs(a).max() > MAX_INCREMENT:
+                k = int(np.argmax(np.abs(a)))
+                raise OdometryError(
+                    f"sample {k}: {name} is {a[k]:.3g}; expected at most {MAX_INCREMENT:g} "
+                    "in size (metres or radians since the sample before)"
+                )
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "dm", dm)
         object.__setattr__(self, "dr", dr)

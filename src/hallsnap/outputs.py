@@ -47,8 +47,11 @@ from hallsnap.turnarounds import waypoints
 logger = logging.getLogger(__name__)
 
 __all__ = [
+    "EVALUATION_FILES",
     "LOCATE_FILES",
+    "SIMULATE_FILES",
     "SNAP_FILES",
+    "STUDY_FILES",
     "Corrections",
     "LocatedReadings",
     "calibration_dict",
@@ -72,6 +75,9 @@ SNAP_FILES = (
     "noise.png",
 )
 LOCATE_FILES = ("readings.csv", "readings.geojson", "values.png")
+EVALUATION_FILES = ("evaluation.json", "errors.csv", "evaluation.png")
+SIMULATE_FILES = ("odometry.csv", "truth.json")
+STUDY_FILES = ("results.csv", "summary.csv", "study.png")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -116,7 +122,9 @@ def write_snap(
             summary["alternatives"] = [alternative_dict(match.hmap, r) for r in ranked]
         if start_confidence is not None:
             summary["start"]["confidence"] = start_confidence
-        files.path("summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+        files.path("summary.json").write_text(
+            json.dumps(summary, indent=1, allow_nan=False) + "\n"
+        )
         write_path_csv(files.path("path.csv"), match.path)
         write_path_layers(files, match, place)
     except BaseException:
@@ -248,12 +256,14 @@ class Corrections:
                 [float(s["t_start"]), *(_float_or_nan(s[k]) for k in _CORRECTIONS)] for s in segs
             ]
             doubtful = [bool(s.get("doubtful", False)) for s in segs]
-        except (KeyError, TypeError, ValueError) as err:
+        except (KeyError, TypeError, ValueError, OverflowError) as err:
             raise HallsnapError(
                 f"{where}: expected hallsnap's summary.json, whose segments carry t_start, "
                 f"motion_error and rotation_error_rad ({type(err).__name__}: {err})"
             ) from err
         a = np.array(values, dtype=np.float64).reshape(-1, 3)
+        if not (np.isfinite(a[:, 0]).all() and not np.isinf(a).any()):
+            raise HallsnapError(f"{where}: expected finite t_start and corrections")
         return cls(a[:, 0], a[:, 1], a[:, 2], np.array(doubtful, dtype=bool))
 
 

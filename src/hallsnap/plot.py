@@ -9,7 +9,7 @@ the paper's Fig. 1(e) and Fig. 5, above the corrections each snap needed.
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 import numpy as np
 from numpy.typing import NDArray
@@ -89,11 +89,11 @@ def _lay_out_once(fig: Any) -> None:
         fig.set_layout_engine("none")
 
 
-def _save(fig: Any, path: str | os.PathLike[str], *, dpi: int) -> None:
+def _save(fig: Any, path: str | os.PathLike[str] | BinaryIO, *, dpi: int) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     FigureCanvasAgg(fig)
-    fig.savefig(os.fspath(path), format="png", dpi=dpi)
+    fig.savefig(path if hasattr(path, "write") else os.fspath(path), format="png", dpi=dpi)
 
 
 def _lines(segments: NDArray[np.float64], **style: Any) -> Any:
@@ -528,9 +528,12 @@ def plot_floorplan(grid: OccupancyGrid, ax: Axes | None = None) -> Axes:
 
 
 def save_map_picture(
-    path: str | os.PathLike[str], hmap: HallwayMap, grid: OccupancyGrid | None = None
+    path: str | os.PathLike[str] | BinaryIO, hmap: HallwayMap, grid: OccupancyGrid | None = None
 ) -> None:
-    """Write a PNG of the hallways and their ids, over the floor plan if one is given."""
+    """Write a PNG of the hallways and their ids, over the floor plan if one is given.
+
+    ``path`` may be a file name or a binary file open for writing.
+    """
     fig = _new_figure("the map picture", figsize=(8, 8))
     ax = fig.add_subplot()
     if grid is not None:

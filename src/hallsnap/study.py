@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hallsnap.corridors import WEAK_TURN_FRACTION, merge_length_m, turn_threshold_rad
-from hallsnap.errors import SnapError
+from hallsnap.errors import SnapError, excerpt
 from hallsnap.geometry import wrap_angle
 from hallsnap.map import HallwayMap
 from hallsnap.odometry import Odometry
@@ -290,8 +290,16 @@ def odometry_of(
     ).odometry
 
 
-def value_range(text: str, name: str) -> NDArray[np.float64]:
+MAX_VALUES = 1000  # values in one range: a study of 1000 x 1000 cells would run for days
+
+
+def value_range(
+    text: str, name: str, *, upper: float = np.inf, max_count: int = MAX_VALUES
+) -> NDArray[np.float64]:
     """``"start:stop:step"`` (stop included) or one number, as an array.
+
+    Every value must be finite, at least 0 and at most ``upper``; at most ``max_count``
+    values.
 
     Examples
     --------
@@ -302,14 +310,19 @@ def value_range(text: str, name: str) -> NDArray[np.float64]:
         parts = [float(p) for p in text.split(":")]
     except ValueError:
         parts = []
-    if len(parts) == 1 and parts[0] >= 0:
+    usage = (
+        f"{name}: expected START:STOP:STEP (STOP >= START >= 0, STEP > 0, at most "
+        f"{upper:g}) or a number, got {excerpt(text)}"
+    )
+    if not parts or not np.isfinite(parts).all() or not 0 <= parts[0] <= parts[-1] <= upper:
+        raise SnapError(usage)
+    if len(parts) == 1:
         return np.array(parts)
-    if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0] or parts[0] < 0:
-        raise SnapError(
-            f"{name}: expected START:STOP:STEP (STOP >= START >= 0, STEP > 0) or "
-            f"a number, got {text!r}"
-        )
-    count = int(np.floor((parts[1] - parts[0]) / parts[2] + 1e-9)) + 1
+    if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
+        raise SnapError(usage)
+    count = int(min(np.floor((parts[1] - parts[0]) / parts[2] + 1e-9), max_count)) + 1
+    if count > max_count:
+        raise SnapError(f"{name}: {excerpt(text)} makes more than {max_count} values")
     return np.asarray(parts[0] + parts[2] * np.arange(count), dtype=np.float64)
 
 

@@ -11,15 +11,17 @@ import argparse
 import importlib.util
 import logging
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from hallsnap.errors import excerpt, one_line
 from hallsnap.io.atomic import OutputSet
 from hallsnap.io.maps import read_map
+from hallsnap.io.text import MAX_COORDINATE_M
 from hallsnap.map import HallwayMap
 
 DEMO_MISMATCH = 3
@@ -49,14 +51,22 @@ def _number(text: str, what: str = "a number") -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected {what}, got {excerpt(text)}") from None
     if not np.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected {what} (finite), got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {what} (finite), got {excerpt(text)}")
     return value
 
 
 def _degrees(text: str) -> float:
-    return _number(text, "degrees")
+    value = _number(text, "degrees")
+    if abs(value) > MAX_DEGREES:
+        raise argparse.ArgumentTypeError(
+            f"expected degrees within +-{MAX_DEGREES:g}, got {excerpt(text)}"
+        )
+    return value
+
+
+MAX_DEGREES = 360.0  # a heading or pose angle: one full turn either way
 
 
 def _comma_numbers(text: str, count: int, what: str) -> tuple[float, ...]:
@@ -66,12 +76,20 @@ def _comma_numbers(text: str, count: int, what: str) -> tuple[float, ...]:
     except ValueError:
         values = ()
     if len(values) != count or not np.isfinite(values).all():
-        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {what}, got {excerpt(text)}")
+    if max(abs(v) for v in values) > MAX_COORDINATE_M:
+        raise argparse.ArgumentTypeError(
+            f"expected {what} within +-{MAX_COORDINATE_M:g}, got {excerpt(text)}"
+        )
     return values
 
 
 def _pose(text: str) -> tuple[float, float, float]:
     x, y, deg = _comma_numbers(text, 3, "X,Y,DEG (three numbers)")
+    if abs(deg) > MAX_DEGREES:
+        raise argparse.ArgumentTypeError(
+            f"expected X,Y,DEG with DEG within +-{MAX_DEGREES:g}, got {excerpt(text)}"
+        )
     return x, y, deg
 
 
@@ -83,8 +101,52 @@ def _two_numbers(text: str) -> tuple[float, float]:
 def _frames(text: str) -> tuple[str, str]:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 2 or not all(parts):
-        raise argparse.ArgumentTypeError(f"expected PARENT,CHILD (two frame names), got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected PARENT,CHILD (two frame names), got {excerpt(text)}"
+        )
     return parts[0], parts[1]
+
+
+def _bounded(
+    low: float, high: float, *, low_open: bool = False, high_open: bool = False
+) -> Callable[[str], float]:
+    """An argparse type: a finite number from ``low`` to ``high`` (either end excluded)."""
+    if low == 0 and low_open:
+        floor = "a positive number"
+    else:
+        floor = f"a number {'>' if low_open else '>='} {low:g}"
+    ceiling = f"a number {'<' if high_open else '<='} {high:g}"
+
+    def parse(text: str) -> float:
+        value = _number(text)
+        if value < low or (low_open and value == low):
+            raise argparse.ArgumentTypeError(f"expected {floor}, got {excerpt(text)}")
+        if value > high or (high_open and value == high):
+            raise argparse.ArgumentTypeError(f"expected {ceiling}, got {excerpt(text)}")
+        return value
+
+    return parse
+
+
+def _whole(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: a whole number from ``low`` to ``high``."""
+
+    def parse(text: str) -> int:
+        value = _count(text) if low >= 0 else _integer(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"expected a whole number from {low:,} to {high:,}, got {excerpt(text)}"
+            )
+        return value
+
+    return parse
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {excerpt(text)}") from None
 
 
 def _tolerance(text: str) -> float:
@@ -98,9 +160,9 @@ def _count(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {excerpt(text)}") from None
     if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {excerpt(text)}")
     return value
 
 
@@ -141,20 +203,31 @@ def _load_map(text: str | Path) -> HallwayMap:
     return read_map(_map_file(text))
 
 
+def _outputs(
+    args: argparse.Namespace,
+    folder: Path,
+    owns: Sequence[str],
+    inputs: Sequence[Path | str | None],
+) -> OutputSet:
+    """The output folder of a command: ``owns`` its names, refusing to overwrite ``inputs``."""
+    files = [Path(p) for p in inputs if p is not None and Path(p).exists()]
+    return OutputSet(folder, owns=owns, inputs=files, force=bool(getattr(args, "force", False)))
+
+
 def _wrote(files: OutputSet) -> str:
     return f"wrote {', '.join(sorted(p.name for p in files.written))} in {files.folder}/"
 
 
 def warn(message: str) -> None:
     """Say ``message`` on stderr as every warning of the command line is: ``warning: ...``."""
-    print(f"warning: {message}", file=sys.stderr)
+    print(f"warning: {one_line(message)}", file=sys.stderr)
 
 
 class _Formatter(logging.Formatter):
     """A log record as :func:`warn` says it: ``warning: message`` (``debug: ...``, ...)."""
 
     def format(self, record: logging.LogRecord) -> str:
-        return f"{record.levelname.lower()}: {record.getMessage()}"
+        return f"{record.levelname.lower()}: {one_line(record.getMessage())}"
 
 
 @contextmanager

@@ -176,6 +176,6 @@ def _snap_placement(path_csv: Path) -> Placement | None:
     summary = Path(path_csv).with_name("summary.json")
     try:
         doc = json.loads(summary.read_text(encoding="utf-8"))["placement"]
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):
         return None
     return Placement.from_dict(doc, f"{summary}")

@@ -6,22 +6,21 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hallsnap import __version__
 from hallsnap.cli.applies import BEAM_WIDTH, WINDOW_S
 from hallsnap.cli.common import (
     BUNDLED,
     NOISE_OPTIONS,
     SAVE_AS,
-    _at_least_one,
-    _count,
+    _bounded,
     _degrees,
     _frames,
-    _non_negative,
-    _number,
     _pose,
-    _positive,
     _tolerance,
     _two_numbers,
+    _whole,
 )
 from hallsnap.cli.options import Parser, add_old_spelling
 from hallsnap.cli.view import add_view_command
@@ -34,6 +33,31 @@ from hallsnap.search import (
 from hallsnap.study import Level
 
 __all__ = ["BEAM_WIDTH", "WINDOW_S"]
+
+# Upper bounds of the numeric options: beyond each, a run would take hours or all memory,
+# or the number means nothing (a bad option is exit 2 with the bound, before any work).
+MAX_DISTANCE_M = 1e4  # a distance option: 10 km, longer than any building's corridor
+MAX_WALK_LENGTH = 10_000  # hallways in a simulated walk
+MAX_SEED = 2**63 - 1
+MAX_RATE_HZ = 1000.0  # odometry faster than wheel encoders log it
+MAX_ITERATIONS = 100_000  # walks per study cell
+MAX_WORKERS = 1024
+MAX_BEAM_WIDTH = 10_000  # partial paths kept; memory grows with it
+MAX_ALTERNATIVES = 1000  # listed paths
+MAX_WINDOW_S = 600.0  # a turn detection window of ten minutes detects no turn
+
+# the simulator's sensor errors: scales within 10x, a gyro bias up to 1 rad/s, spreads of
+# at most a whole (motion) or half a turn (angles), probabilities in [0, 1]
+NOISE_BOUNDS = {
+    "motion-scale": _bounded(0.0, 10.0, low_open=True),
+    "turn-scale-left": _bounded(0.0, 10.0, low_open=True),
+    "turn-scale-right": _bounded(0.0, 10.0, low_open=True),
+    "gyro-bias": _bounded(-1.0, 1.0),
+    "motion-noise": _bounded(0.0, 1.0),
+    "rotation-noise": _bounded(0.0, np.pi),
+    "wobble": _bounded(0.0, np.pi),
+    "stop-probability": _bounded(0.0, 1.0),
+}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -153,7 +177,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     ev.add_argument(
         "--max-error",
-        type=_positive,
+        type=_bounded(0.0, MAX_DISTANCE_M, low_open=True),
         default=2.0,
         metavar="M",
         help="the error that counts as a hit, metres (default 2)",
@@ -181,6 +205,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="where evaluation.json, errors.csv and evaluation.png go (default: PATH's folder)",
     )
+    _add_force(ev)
     noise = sub.add_parser(
         "noise", parents=[common], help="draw the corrections of a finished run (noise.png)"
     )
@@ -188,6 +213,7 @@ def _parser() -> argparse.ArgumentParser:
         "run", type=Path, help="the output folder of hallsnap snap (or its summary.json)"
     )
     add_view_command(sub, common)
+    _add_force(noise)
     return parser
 
 
@@ -200,40 +226,43 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     sim.add_argument("map", help="hallway map file, or a bundled one: " + ", ".join(BUNDLED))
     sim.add_argument(
         "--walk-length",
-        type=_at_least_one,
+        type=_whole(1, MAX_WALK_LENGTH),
         default=20,
         metavar="N",
         help="hallways in the walk (default 20)",
     )
     sim.add_argument(
-        "--seed", type=_count, default=0, metavar="S", help="random seed, 0 or more (default 0)"
+        "--seed",
+        type=_whole(0, MAX_SEED),
+        default=0,
+        metavar="S",
+        help="random seed, 0 or more (default 0)",
     )
     sim.add_argument("--start", metavar="NODE", help="first intersection (default: random)")
     sim.add_argument("--u-turns", action="store_true", help="allow U-turns off dead ends")
     sim.add_argument(
         "--rate",
-        type=_positive,
+        type=_bounded(0.0, MAX_RATE_HZ, low_open=True),
         default=20.0,
         metavar="HZ",
         help="odometry samples per second (default 20)",
     )
     sim.add_argument(
         "--alpha",
-        type=_non_negative,
+        type=_bounded(0.0, 1.0, high_open=True),
         default=0.0,
         metavar="A",
         help="the paper's motion noise: each hallway's length x (1 +- A), a fraction (default 0)",
     )
     sim.add_argument(
         "--beta",
-        type=_non_negative,
+        type=_bounded(0.0, np.pi),
         default=0.0,
         metavar="B",
         help="the paper's rotation noise: each turn +- B, radians (default 0)",
     )
     for name, default, text in NOISE_OPTIONS:
-        # scales > 0; a bias either way; spreads and probabilities >= 0
-        kind = _positive if "scale" in name else _number if "bias" in name else _non_negative
+        kind = NOISE_BOUNDS[name]
         sim.add_argument(
             f"--{name}",
             type=kind,
@@ -262,7 +291,7 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     )
     study.add_argument(
         "--iterations",
-        type=_at_least_one,
+        type=_whole(1, MAX_ITERATIONS),
         default=100,
         metavar="N",
         help="random walks per noise cell (default 100)",
@@ -285,16 +314,24 @@ def _add_study_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     )
     study.add_argument(
         "--walk-length",
-        type=_at_least_one,
+        type=_whole(1, MAX_WALK_LENGTH),
         default=20,
         metavar="N",
         help="hallways in each walk (default 20)",
     )
     study.add_argument(
-        "--seed", type=_count, default=0, metavar="S", help="random seed, 0 or more (default 0)"
+        "--seed",
+        type=_whole(0, MAX_SEED),
+        default=0,
+        metavar="S",
+        help="random seed, 0 or more (default 0)",
     )
     study.add_argument(
-        "--workers", type=_count, default=0, metavar="N", help="processes (default: every core)"
+        "--workers",
+        type=_whole(0, MAX_WORKERS),
+        default=0,
+        metavar="N",
+        help="processes (default: every core)",
     )
     _add_out(study, "hallsnap-study")
 
@@ -329,6 +366,16 @@ def _add_out(p: argparse.ArgumentParser, default: str) -> None:
         default=Path(default),
         metavar="DIR",
         help=f"output folder (default: {default})",
+    )
+    _add_force(p)
+
+
+def _add_force(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace files of an output's name that hallsnap did not write, and inputs "
+        "(refused by default)",
     )
 
 
@@ -383,6 +430,12 @@ def _add_readings_options(p: argparse.ArgumentParser, *, time_default: str | Non
     p.add_argument(
         "--units", metavar="TEXT", help="units of --value, for the colour bar (default: none)"
     )
+    p.add_argument(
+        "--allow-unlocated",
+        action="store_true",
+        help="write the readings even if none falls within the log's time span "
+        "(refused by default: another clock?)",
+    )
 
 
 def _add_snap_options(p: argparse.ArgumentParser) -> None:
@@ -395,7 +448,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--beam-width",
-        type=_at_least_one,
+        type=_whole(1, MAX_BEAM_WIDTH),
         default=None,
         metavar="K",
         help=f"partial paths kept by --method beam, and by the search for --alternatives "
@@ -403,7 +456,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--alternatives",
-        type=_count,
+        type=_whole(0, MAX_ALTERNATIVES),
         default=None,
         metavar="N",
         help="also list the N best distinct paths with a confidence, printed and in "
@@ -425,14 +478,14 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--window",
-        type=_positive,
+        type=_bounded(0.0, MAX_WINDOW_S, low_open=True),
         default=None,
         metavar="S",
         help=f"turn detection window, seconds (default {WINDOW_S:g})",
     )
     p.add_argument(
         "--min-turn",
-        type=_positive,
+        type=_bounded(0.0, 180.0, low_open=True),
         default=None,
         metavar="DEG",
         help="rotation that counts as a turn, degrees (default: half the smallest turn "
@@ -440,7 +493,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--min-length",
-        type=_positive,
+        type=_bounded(0.0, MAX_DISTANCE_M, low_open=True),
         default=None,
         metavar="M",
         help="turns closer than this merge into one, metres (default: 30%% of the shortest "
@@ -448,7 +501,7 @@ def _add_snap_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--turnarounds",
-        type=_non_negative,
+        type=_bounded(0.0, MAX_DISTANCE_M),
         default=None,
         metavar="M",
         help="let the device turn back in the middle of a hallway, at points this far "

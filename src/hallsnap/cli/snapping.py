@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import functools
 import json
+import logging
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -23,6 +24,7 @@ from hallsnap.cli.common import (
     DEMO_MISMATCH,
     _load_map,
     _map_file,
+    _outputs,
     _plots_available,
     _wrote,
 )
@@ -41,8 +43,9 @@ from hallsnap.cli.ranking import (
     start_confidence,
 )
 from hallsnap.curvature import describe_rate
-from hallsnap.errors import HallsnapError
+from hallsnap.errors import HallsnapError, SnapError, one_line
 from hallsnap.evaluate import evaluate
+from hallsnap.floorplan.check import map_parts
 from hallsnap.io.atomic import OutputSet, check_readable
 from hallsnap.io.evaluation import evaluation_dict, write_errors_csv
 from hallsnap.io.formats import read_odometry, read_poses
@@ -50,10 +53,12 @@ from hallsnap.io.maps import read_map
 from hallsnap.io.poses import Poses
 from hallsnap.io.readings import Readings, column_values, located_count, read_readings_csv
 from hallsnap.io.results import read_path
+from hallsnap.io.text import MAX_COORDINATE_M, read_json
 from hallsnap.locate import hallway_profile
 from hallsnap.map import HallwayMap
 from hallsnap.noise import NoiseEstimate, estimate_noise, noise_of
 from hallsnap.outputs import (
+    EVALUATION_FILES,
     LOCATE_FILES,
     SNAP_FILES,
     Corrections,
@@ -70,6 +75,7 @@ from hallsnap.pipeline import (
     route_ids,
     snap_odometry,
 )
+from hallsnap.sanity import check_odometry, check_overlap, describe_map_faults
 from hallsnap.search import (
     Ranked,
     Start,
@@ -77,6 +83,8 @@ from hallsnap.search import (
     start_at_pose,
 )
 from hallsnap.turnarounds import turnarounds
+
+logger = logging.getLogger(__name__)
 
 
 def _starts(hmap: HallwayMap, args: argparse.Namespace) -> tuple[Start, ...] | None:
@@ -109,6 +117,8 @@ def _run(
     )
     if not np.any(odometry.dm):
         raise HallsnapError(f"{odometry_path}: no forward motion in the log; nothing to snap")
+    check_odometry(odometry, source=str(odometry_path))
+    _check_turnaround_points(hmap, args.turnarounds)
     snapper = functools.partial(
         snap_odometry,
         hmap,
@@ -149,17 +159,41 @@ class _SnapRun:
     files: OutputSet
     ranked: list[Ranked]
     start_found: bool  # --start auto
+    confidence: float | None = None
 
 
 def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
-    """Read every input (so that bad input writes nothing), snap, write the outputs."""
-    hmap = map_from_grid(args.map) if args.build_map else _load_map(args.map)
-    extras = read_extras(args, None if args.build_map else args.map)
-    starts = _starts(hmap, args)
-    readings = _read_readings(args) if args.readings is not None else None
-    match, calibrated = _run(hmap, args.odometry, starts, args)
-    ranked = ranked_paths(match, starts, args)
-    with OutputSet(args.out, owns=(*SNAP_FILES, *LOCATE_FILES, BUILT_MAP)) as files:
+    """Lock the output folder, read every input, snap, and publish the outputs.
+
+    Bad input raises before anything is published, and the folder is as it was.
+    """
+    inputs = [args.map, args.odometry, args.readings, getattr(args, "at_times", None)]
+    owns = (*SNAP_FILES, *LOCATE_FILES, BUILT_MAP)
+    with _outputs(args, args.out, owns, inputs) as files:
+        hmap = map_from_grid(args.map) if args.build_map else _load_map(args.map)
+        if (faults := describe_map_faults(hmap)) is not None:
+            logger.warning(
+                "%s: %s: a path cannot cross between parts, nor turn at such a crossing "
+                "(hallsnap map check lists them)",
+                args.map,
+                faults,
+            )
+        extras = read_extras(args, None if args.build_map else args.map)
+        starts = _starts(hmap, args)
+        readings = _read_readings(args) if args.readings is not None else None
+        match, calibrated = _run(hmap, args.odometry, starts, args)
+        _check_turns_possible(match)
+        if readings is not None:
+            t = match.odometry.t
+            check_overlap(
+                readings.t,
+                float(t[0]),
+                float(t[-1]),
+                source=str(args.readings),
+                allow_none=args.allow_unlocated,
+            )
+        ranked = ranked_paths(match, starts, args)
+        confidence = _confidence(match, starts, ranked, args)
         map_file = write_built_map(files, hmap) if args.build_map else _map_file(args.map)
         summary = write_snap(
             files,
@@ -186,7 +220,76 @@ def _snap_and_write(args: argparse.Namespace) -> _SnapRun:
         write_extras(files, hmap, match, found, extras)
         if not args.no_plot:
             write_viewer(files, hmap, match, summary, found, units=args.units)
-    return _SnapRun(hmap, match, calibrated, found, files, ranked, starts is None)
+    return _SnapRun(hmap, match, calibrated, found, files, ranked, starts is None, confidence)
+
+
+LOW_CONFIDENCE = 0.5
+"""A path (or start) less probable than this, among the best listed, gets a warning: the
+others listed are then together more probable than it."""
+
+
+def _confidence(
+    match: PathMatch,
+    starts: Sequence[Start] | None,
+    ranked: Sequence[Ranked],
+    args: argparse.Namespace,
+) -> float | None:
+    """The confidence to warn by, None where there is none.
+
+    Of the start found (``--start auto``), or of the best path listed (``--alternatives``).
+    """
+    if starts is None:
+        return start_confidence(match, ranked)
+    return float(ranked[0].confidence) if args.alternatives and ranked else None
+
+
+def _check_turns_possible(match: PathMatch) -> None:
+    """Refuse a snap that no path could make right.
+
+    The log turns, but the part of the map it starts on cannot (a map in pieces, the
+    start on a straight piece of it).
+    """
+    hmap, result = match.hmap, match.result
+    part = map_parts(hmap)
+    mine = part[hmap.hallways[:, 0]] == part[result.start.node]
+    d = hmap.xy_m[hmap.hallways[mine, 1]] - hmap.xy_m[hmap.hallways[mine, 0]]
+    axis = np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi)
+    bend = np.abs(np.angle(np.exp(2j * (axis - axis[0])))) / 2  # 0 .. pi/2, either way
+    if bend.max(initial=0.0) > np.radians(STRAIGHT_DEG):
+        return  # the part has a turn
+    turns = [
+        s.segment.turn_rad
+        for s in result.segments[1:]
+        if np.radians(45) <= abs(s.segment.turn_rad) <= np.radians(135)
+    ]
+    if turns:
+        raise SnapError(
+            f"no path on the map can fit the log: it turns {len(turns)} time(s) (by "
+            f"{np.degrees(abs(turns[0])):.0f} deg first), but the part of the map it starts "
+            f"on ({float(np.hypot(*d.T).sum()):.0f} m of hallway in one line) has no turn; "
+            f"the map is in {int(part.max()) + 1} part(s) (hallsnap map check)"
+        )
+
+
+STRAIGHT_DEG = 10.0  # hallways this parallel are one line (the straight-through tolerance)
+
+MAX_TURNAROUND_POINTS = 2000
+"""Most points a map may have with the turnaround points of ``--turnarounds M``: the runs
+the search weighs grow with the square of the points along each line of hallways (the
+office map, 550 m of hallway: 1 GB at 0.25 m, 2,185 points; 4 GB at 0.15 m).  The option
+is to be replaced with the decoder of issue 17; this only bounds it."""
+
+
+def _check_turnaround_points(hmap: HallwayMap, spacing_m: float) -> None:
+    if not spacing_m:
+        return
+    n = hmap.count_with_turnaround_points(spacing_m=spacing_m)
+    if n > MAX_TURNAROUND_POINTS:
+        raise SnapError(
+            f"--turnarounds {spacing_m:g}: the map would have {n:,} points with its "
+            f"turnaround points; at most {MAX_TURNAROUND_POINTS:,} (the search grows with "
+            "their square along each hallway): a larger spacing"
+        )
 
 
 def _plain_options(args: argparse.Namespace) -> list[str]:
@@ -215,6 +318,12 @@ def _print_snap(done: _SnapRun, units: str | None, *, alternatives: bool) -> Non
         print(describe_start(done.match, done.ranked))
     if alternatives and done.ranked:
         print(describe_alternatives(done.match, done.ranked))
+    if done.confidence is not None and done.confidence < LOW_CONFIDENCE:
+        logger.warning(
+            "low confidence: the path found has a probability of %.2f among the best "
+            "paths; others fit the log almost as well (summary.json, --alternatives N)",
+            done.confidence,
+        )
     print(_describe_noise(noise_of(done.match.result)))
     if done.calibrated is not None:
         print(_describe_calibration(done.calibrated))
@@ -224,26 +333,34 @@ def _print_snap(done: _SnapRun, units: str | None, *, alternatives: bool) -> Non
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    truth = read_poses(args.groundtruth)
-    path = read_poses(args.path)
-    found = {
-        "snapped": evaluate(
-            path.t, path.x, path.y, truth.t, truth.x, truth.y, max_error_m=args.max_error
-        )
-    }
-    if args.odometry is not None:
-        odometry = read_odometry(
-            args.odometry, format=args.format, topic=args.topic, frames=args.tf_frames
-        )
-        x0, y0, heading = _start_pose(args.path, path)
-        x, y, _ = odometry.dead_reckon(x0, y0, heading)
-        found["dead_reckoning"] = evaluate(
-            odometry.t, x, y, truth.t, truth.x, truth.y, max_error_m=args.max_error
-        )
     out = args.out if args.out is not None else args.path.parent
-    with OutputSet(out) as files:
+    inputs = [args.path, args.groundtruth, args.odometry]
+    with _outputs(args, out, EVALUATION_FILES, inputs) as files:
+        truth = read_poses(args.groundtruth)
+        path = read_poses(args.path)
+        found = {
+            "snapped": evaluate(
+                path.t, path.x, path.y, truth.t, truth.x, truth.y, max_error_m=args.max_error
+            )
+        }
+        if found["snapped"].coverage == 0:
+            raise HallsnapError(
+                f"{args.groundtruth}: no ground-truth time ({truth.t.min():.6g} to "
+                f"{truth.t.max():.6g} s) falls where {args.path} has a position (its times "
+                f"{path.t.min():.6g} to {path.t.max():.6g} s): on another clock?"
+            )
+        if args.odometry is not None:
+            odometry = read_odometry(
+                args.odometry, format=args.format, topic=args.topic, frames=args.tf_frames
+            )
+            x0, y0, heading = _start_pose(args.path, path)
+            x, y, _ = odometry.dead_reckon(x0, y0, heading)
+            found["dead_reckoning"] = evaluate(
+                odometry.t, x, y, truth.t, truth.x, truth.y, max_error_m=args.max_error
+            )
         document = evaluation_dict(found)
-        files.path("evaluation.json").write_text(json.dumps(document, indent=1) + "\n")
+        text = json.dumps(document, indent=1, allow_nan=False)
+        files.path("evaluation.json").write_text(text + "\n")
         write_errors_csv(files.path("errors.csv"), truth.t, truth.x, truth.y, found)
         if _plots_available():
             from hallsnap import plot_eval
@@ -265,27 +382,25 @@ def _start_pose(path_file: Path, path: Poses) -> tuple[float, float, float]:
     summary = path_file.with_name("summary.json")
     if summary.is_file():
         try:
-            start = json.loads(summary.read_text(encoding="utf-8"))["start"]
-            return float(start["x"]), float(start["y"]), float(np.radians(start["heading_deg"]))
-        except (ValueError, KeyError, TypeError):
+            start = read_json(summary, "summary")["start"]
+            pose = float(start["x"]), float(start["y"]), float(np.radians(start["heading_deg"]))
+        except (HallsnapError, ValueError, KeyError, TypeError, OverflowError):
             pass
+        else:
+            if np.isfinite(pose).all() and max(map(abs, pose[:2])) <= MAX_COORDINATE_M:
+                return pose
     return float(path.x[0]), float(path.y[0]), float(path.theta[0])
 
 
 def _noise(args: argparse.Namespace) -> int:
     summary_path = args.run / "summary.json" if args.run.is_dir() else args.run
     check_readable(summary_path, "summary")
-    try:
-        summary = json.loads(summary_path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise HallsnapError(f"{summary_path}: expected hallsnap's summary.json: {err}") from err
-    corrections = Corrections.from_summary(summary, str(summary_path))
-    noise = estimate_noise(corrections.motion_error, corrections.rotation_error_rad)
+    with _outputs(args, summary_path.parent, ("noise.png",), [summary_path]) as files:
+        summary = read_json(summary_path, "summary", HallsnapError)
+        corrections = Corrections.from_summary(summary, str(summary_path))
+        noise = estimate_noise(corrections.motion_error, corrections.rotation_error_rad)
+        write_noise(files, corrections, title=f"corrections each snap needed: {_name_of(summary)}")
     print(_describe_noise(noise))
-    with OutputSet(summary_path.parent) as files:
-        write_noise(
-            files, corrections, title=f"corrections each snap needed: {summary.get('map', '')}"
-        )
     print(_wrote(files))
     return 0
 
@@ -332,12 +447,20 @@ def _describe_calibration(calibrated: Calibrated) -> str:
 
 
 def _locate(args: argparse.Namespace) -> int:
-    path = read_path(args.path)
-    map_file = args.map if args.map is not None else _map_of(args.path)
-    hmap = read_map(map_file)
-    readings = _read_readings(args)
-    placement = locate_placement(args, map_file)
-    with OutputSet(args.out, owns=LOCATE_FILES) as files:
+    inputs = [args.path, args.readings, args.map]
+    with _outputs(args, args.out, LOCATE_FILES, inputs) as files:
+        path = read_path(args.path)
+        map_file = args.map if args.map is not None else _map_of(args.path)
+        hmap = read_map(map_file)
+        readings = _read_readings(args)
+        check_overlap(
+            readings.t,
+            float(np.min(path.t)),
+            float(np.max(path.t)),
+            source=str(args.readings),
+            allow_none=args.allow_unlocated,
+        )
+        placement = locate_placement(args, map_file)
         found = write_located(
             files, hmap, path, readings, value=args.value, units=args.units, placement=placement
         )
@@ -354,12 +477,17 @@ def _read_readings(args: argparse.Namespace) -> Readings:
     return readings
 
 
+def _name_of(summary: object) -> str:
+    name = summary.get("map", "") if isinstance(summary, dict) else ""
+    return one_line(name if isinstance(name, str) else "", limit=ID_CHARS)
+
+
 def _map_of(path_csv: Path) -> Path:
     """The map a snap used, from the summary.json beside its path.csv."""
     summary = Path(path_csv).with_name("summary.json")
     try:
-        return Path(json.loads(summary.read_text(encoding="utf-8"))["map_file"])
-    except (OSError, ValueError, KeyError, TypeError) as err:
+        return Path(read_json(summary, "summary")["map_file"])
+    except (HallsnapError, OSError, ValueError, KeyError, TypeError) as err:
         raise HallsnapError(
             f"{summary}: cannot tell which map {path_csv} was snapped onto; give --map MAP"
         ) from err
@@ -368,7 +496,8 @@ def _map_of(path_csv: Path) -> Path:
 def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     r = match.result
     ids = route_ids(match)
-    route = " > ".join(ids if len(ids) <= 16 else [*ids[:8], "...", *ids[-7:]])
+    shown = ids if len(ids) <= 16 else [*ids[:8], "...", *ids[-7:]]
+    route = " > ".join(_id(i) for i in shown)
     back = turnarounds(match)
     away = sum(s.off_map for s in r.segments)
     kept = sum(s.segment.weak for s in r.segments[1:])
@@ -403,6 +532,23 @@ def _describe(hmap: HallwayMap, match: PathMatch) -> str:
     )
 
 
+def _describe_confidence(match: PathMatch, confidence: float) -> str:
+    start = match.result.start
+    return (
+        f"start {_id(match.hmap.ids[start.node])}, heading "
+        f"{np.degrees(start.heading_rad):.0f} deg: confidence {confidence:.2f} among the best "
+        "paths"
+    )
+
+
+def _id(node: str) -> str:
+    """An intersection id as printed: escaped (a map's ids are not trusted) and cut."""
+    return one_line(node, limit=ID_CHARS)
+
+
+ID_CHARS = 40  # an id printed longer than this is cut
+
+
 def _drift_note(rate_rad_per_m: float) -> str:
     """The heading drift per metre taken out of the log, if any (``--excursions``)."""
     return f"; odometry drift taken out: {describe_rate(rate_rad_per_m)}" if rate_rad_per_m else ""
@@ -424,7 +570,7 @@ def _describe_located(hmap: HallwayMap, found: LocatedReadings, units: str | Non
     return text + (
         f"\n{found.value}: {found.values[use].min():.4g} to {found.values[use].max():.4g}"
         f"{unit}; lowest at ({located.x[k]:.1f}, {located.y[k]:.1f}) m on hallway "
-        f"{located.hallway_from[k]}-{located.hallway_to[k]}"
+        f"{_id(located.hallway_from[k])}-{_id(located.hallway_to[k])}"
     )
 
 
@@ -448,6 +594,7 @@ def _demo(args: argparse.Namespace) -> int:
             "degC",
             "--out",
             str(args.out),
+            *(["--force"] if args.force else []),
         ]
         snap_args = _parser().parse_args(argv)
         settle(snap_args)

@@ -14,11 +14,14 @@ from numpy.typing import NDArray
 
 from hallsnap.cli.common import (
     _load_map,
+    _outputs,
     _plots_available,
     _wrote,
 )
-from hallsnap.io.atomic import OutputSet
+from hallsnap.errors import SnapError
 from hallsnap.io.odometry_csv import write_odometry_csv
+from hallsnap.map import HallwayMap
+from hallsnap.outputs import SIMULATE_FILES, STUDY_FILES
 from hallsnap.simulate import OdometryNoise, random_walk, simulate_walk, walk_headings
 from hallsnap.study import CellSummary, Level, method_names, run_study, summarise, value_range
 
@@ -30,6 +33,7 @@ def _simulate(args: argparse.Namespace) -> int:
         hmap, max(1, args.walk_length), rng=rng, start=args.start, allow_u_turns=args.u_turns
     )
     n = len(walk) - 1
+    _check_samples(hmap, walk, args)
     noise = OdometryNoise(
         motion_scale=args.motion_scale,
         turn_scale_left=args.turn_scale_left,
@@ -45,8 +49,8 @@ def _simulate(args: argparse.Namespace) -> int:
         rng=rng,
         noise=noise,
         rate_hz=args.rate,
-        speed_mps=1.1,
-        speed_variation=0.2,
+        speed_mps=SPEED_MPS,
+        speed_variation=SPEED_VARIATION,
         stop_probability=args.stop_probability,
         motion_errors=rng.uniform(-args.alpha, args.alpha, n),
         turn_errors_rad=rng.uniform(-args.beta, args.beta, n),
@@ -63,9 +67,9 @@ def _simulate(args: argparse.Namespace) -> int:
         "beta": args.beta,
         "noise": {k: getattr(noise, k) for k in noise.__dataclass_fields__},
     }
-    with OutputSet(args.out) as files:
+    with _outputs(args, args.out, SIMULATE_FILES, [args.map]) as files:
         write_odometry_csv(files.path("odometry.csv"), simulated.odometry)
-        files.path("truth.json").write_text(json.dumps(truth, indent=1) + "\n")
+        files.path("truth.json").write_text(json.dumps(truth, indent=1, allow_nan=False) + "\n")
     print(
         f"simulated {n} hallways from {hmap.ids[walk[0]]} (heading {heading:.0f} deg): "
         f"{len(simulated.odometry)} samples, {simulated.odometry.duration_s:.0f} s"
@@ -78,14 +82,42 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+MAX_TRIALS = 1_000_000
+"""Most snaps a study makes: the default study is 10,800; a million is a day of computing."""
+MAX_SAMPLES = 10_000_000
+"""Most samples a simulation logs: five days at 20 Hz (the real logs have 4,000 to 40,000)."""
+SPEED_MPS, SPEED_VARIATION, STOP_S = 1.1, 0.2, 5.0  # as simulate_walk is called below
+
+
+def _check_samples(hmap: HallwayMap, walk: Sequence[int], args: argparse.Namespace) -> None:
+    """Refuse a simulation that would log more than :data:`MAX_SAMPLES` samples."""
+    length = float(np.hypot(*np.diff(hmap.xy_m[np.asarray(walk)], axis=0).T).sum())
+    seconds = length / (SPEED_MPS * (1 - SPEED_VARIATION))
+    seconds += args.stop_probability * (len(walk) - 1) * STOP_S
+    samples = seconds * args.rate
+    if samples > MAX_SAMPLES:
+        raise SnapError(
+            f"simulate: {len(walk) - 1} hallways ({length:.0f} m) at {args.rate:g} Hz log "
+            f"about {samples:.3g} samples; at most {MAX_SAMPLES:,}: lower --rate or "
+            "--walk-length"
+        )
+
+
 def _study(args: argparse.Namespace) -> int:
     hmap = _load_map(args.map)
-    alphas = value_range(args.alpha, "--alpha")
-    betas = value_range(args.beta, "--beta")
+    alphas = value_range(args.alpha, "--alpha", upper=1.0)
+    betas = value_range(args.beta, "--beta", upper=float(np.pi))
     methods = method_names(args.methods)
     cells = alphas.size * betas.size
+    trials = cells * args.iterations * len(methods)
+    if trials > MAX_TRIALS:
+        raise SnapError(
+            f"study: {alphas.size} x {betas.size} cells x {args.iterations} walks x "
+            f"{len(methods)} methods is {trials:,} snaps; at most {MAX_TRIALS:,} (days of "
+            "computing): fewer values, iterations or methods"
+        )
     bar = _progress(cells, f"study of {hmap.name or args.map}")
-    trials = run_study(
+    done = run_study(
         hmap,
         alphas.tolist(),
         betas.tolist(),
@@ -97,16 +129,16 @@ def _study(args: argparse.Namespace) -> int:
         workers=args.workers or None,
         progress=bar,
     )
-    summary = summarise(trials)
+    summary = summarise(done)
     tables = {m: _table(summary, alphas, betas, m, "success_rate") for m in methods}
     ceiling = _table(summary, alphas, betas, methods[0], "ceiling")
-    with OutputSet(args.out) as files:
+    with _outputs(args, args.out, STUDY_FILES, [args.map]) as files:
         _write_rows(
             files.path("results.csv"),
             ["alpha", "beta", "iteration", "method", "success", "time_s", "consistent_walks"],
             [
                 [t.alpha, t.beta, t.iteration, t.method, int(t.success), t.time_s, t.consistent]
-                for t in trials
+                for t in done
             ],
         )
         _write_rows(

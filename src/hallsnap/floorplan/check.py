@@ -18,13 +18,15 @@ points 'B' and 'C' are 0.20 m apart (closer than 0.5 m): one intersection marked
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.sparse import coo_matrix  # type: ignore[import-untyped]
 from scipy.sparse.csgraph import connected_components  # type: ignore[import-untyped]
+from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
 from hallsnap.floorplan.walls import _crosses
 from hallsnap.map import HallwayMap
 
-__all__ = ["check_map"]
+__all__ = ["check_map", "crossing_pairs", "map_parts"]
 
 
 def check_map(hmap: HallwayMap, *, short_m: float = 1.0, duplicate_m: float = 0.5) -> list[str]:
@@ -46,11 +48,27 @@ def check_map(hmap: HallwayMap, *, short_m: float = 1.0, duplicate_m: float = 0.
     ]
 
 
-def _disconnected(hmap: HallwayMap) -> list[str]:
+def map_parts(hmap: HallwayMap) -> NDArray[np.int64]:
+    """The part of the map each point is in: parts are joined by no hallway, shape (n,).
+
+    Examples
+    --------
+    >>> from hallsnap import HallwayMap
+    >>> two = HallwayMap.from_records([("A", 0, 0), ("B", 1, 0), ("C", 5, 0), ("D", 6, 0)],
+    ...                               [("A", "B"), ("C", "D")])
+    >>> map_parts(two).tolist()
+    [0, 0, 1, 1]
+    """
     n = len(hmap)
     a, b = hmap.hallways[:, 0], hmap.hallways[:, 1]
     graph = coo_matrix((np.ones(a.size), (a, b)), shape=(n, n))
-    count, label = connected_components(graph, directed=False)
+    _, label = connected_components(graph, directed=False)
+    return np.asarray(label, dtype=np.int64)
+
+
+def _disconnected(hmap: HallwayMap) -> list[str]:
+    label = map_parts(hmap)
+    count = int(label.max()) + 1
     if count == 1:
         return []
     sizes = np.bincount(label)
@@ -71,22 +89,41 @@ def _disconnected(hmap: HallwayMap) -> list[str]:
 def _crossings(hmap: HallwayMap) -> list[str]:
     xy, h = hmap.xy_m, hmap.hallways
     out = []
-    for k in range(len(h)):
-        rest = np.arange(k + 1, len(h))
-        shares = np.isin(h[rest], h[k]).any(axis=1)
-        rest = rest[~shares]
-        if rest.size == 0:
-            continue
-        a = np.broadcast_to(xy[h[k, 0]], (rest.size, 2))
-        b = np.broadcast_to(xy[h[k, 1]], (rest.size, 2))
-        hit = rest[_crosses(a, b, xy[h[rest, 0]], xy[h[rest, 1]])]
-        for m in hit.tolist():
-            x, y = _meet(xy[h[k, 0]], xy[h[k, 1]], xy[h[m, 0]], xy[h[m, 1]])
-            out.append(
-                f"hallways {_name(hmap, k)} and {_name(hmap, m)} cross at "
-                f"({x:.2f}, {y:.2f}) without an intersection"
-            )
+    for k, m in zip(*crossing_pairs(hmap), strict=True):
+        x, y = _meet(xy[h[k, 0]], xy[h[k, 1]], xy[h[m, 0]], xy[h[m, 1]])
+        out.append(
+            f"hallways {_name(hmap, k)} and {_name(hmap, m)} cross at "
+            f"({x:.2f}, {y:.2f}) without an intersection"
+        )
     return out
+
+
+def crossing_pairs(hmap: HallwayMap) -> tuple[list[int], list[int]]:
+    """Pairs of hallways ``(k, m)``, ``k < m``, that cross at a point inside both.
+
+    Hallways that share an end, or where one ends on the other, do not cross.  Candidate
+    pairs come from a spatial index (shapely's STRtree), so a map of ``m`` hallways takes
+    about ``m log m``, not ``m**2``.
+
+    Examples
+    --------
+    >>> from hallsnap import HallwayMap
+    >>> plus = HallwayMap.from_records([("A", 0, 0), ("B", 10, 0), ("C", 5, -5), ("D", 5, 5)],
+    ...                                [("A", "B"), ("C", "D")])
+    >>> crossing_pairs(plus)
+    ([0], [1])
+    """
+    import shapely
+
+    xy, h = hmap.xy_m, hmap.hallways
+    lines = np.asarray(shapely.linestrings(np.stack([xy[h[:, 0]], xy[h[:, 1]]], axis=1)))
+    k, m = shapely.STRtree(lines).query(lines, predicate="intersects")
+    shares_an_end = (h[k][:, :, None] == h[m][:, None, :]).any(axis=(1, 2))
+    keep = (k < m) & ~shares_an_end
+    k, m = k[keep], m[keep]
+    hit = _crosses(xy[h[k, 0]], xy[h[k, 1]], xy[h[m, 0]], xy[h[m, 1]])
+    order = np.lexsort((m[hit], k[hit]))
+    return k[hit][order].tolist(), m[hit][order].tolist()
 
 
 def _meet(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> tuple[float, float]:
@@ -106,12 +143,13 @@ def _short(hmap: HallwayMap, short_m: float) -> list[str]:
 
 def _duplicates(hmap: HallwayMap, duplicate_m: float) -> list[str]:
     xy = hmap.xy_m
-    d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
-    i, j = np.nonzero(np.triu(d < duplicate_m, k=1))
+    pairs = np.array(sorted(cKDTree(xy).query_pairs(duplicate_m)), dtype=np.int64).reshape(-1, 2)
+    d = np.hypot(*(xy[pairs[:, 0]] - xy[pairs[:, 1]]).T)
     return [
-        f"points {hmap.ids[a]!r} and {hmap.ids[b]!r} are {d[a, b]:.2f} m apart "
+        f"points {hmap.ids[a]!r} and {hmap.ids[b]!r} are {dist:.2f} m apart "
         f"(closer than {duplicate_m:g} m): one intersection marked twice?"
-        for a, b in zip(i.tolist(), j.tolist(), strict=True)
+        for (a, b), dist in zip(pairs.tolist(), d.tolist(), strict=True)
+        if dist < duplicate_m
     ]
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,9 +37,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage  # type: ignore[import-untyped]
 
-from hallsnap.errors import InputFileError, MissingExtraError
+from hallsnap.errors import InputFileError, MissingExtraError, excerpt
 from hallsnap.floorplan.errors import FloorPlanError
 from hallsnap.io.atomic import check_readable, open_atomic, write_atomic
+from hallsnap.io.text import finite_number
 
 __all__ = ["OccupancyGrid", "read_occupancy", "write_occupancy"]
 
@@ -47,6 +49,13 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 MODES = ("trinary", "scale", "raw")
+MAX_YAML_BYTES = 1 << 20  # map_server's YAML is a few lines
+MAX_RESOLUTION_M = 100.0  # a cell larger than this is no floor plan's
+MAX_CELLS = 25_000_000
+"""Largest grid read: 5,000 x 5,000 cells, a 500 m square at 10 cm (the ACES floor is
+586 x 587 cells).  Building maps from it needs several arrays of this size; a PNG of a
+few kB can claim far more (a 9,400 x 9,400 one took 3 GB)."""
+
 REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 
 
@@ -181,7 +190,7 @@ def read_occupancy(path: str | os.PathLike[str]) -> OccupancyGrid:
     >>> read_occupancy(folder / "m.yaml").occupied.tolist()[0]
     [True, False, False]
     """
-    p = check_readable(path, "map YAML")
+    p = check_readable(path, "map YAML", max_bytes=MAX_YAML_BYTES)
     fields = _parse_yaml(p)
     for key in REQUIRED:
         if key not in fields:
@@ -189,6 +198,11 @@ def read_occupancy(path: str | os.PathLike[str]) -> OccupancyGrid:
                 f"{p}: {key}: missing; map_server maps need {', '.join(REQUIRED)}"
             )
     resolution = _positive(fields["resolution"], p, "resolution")
+    if resolution > MAX_RESOLUTION_M:
+        raise FloorPlanError(
+            f"{p}: resolution: expected at most {MAX_RESOLUTION_M:g} m per cell, got "
+            f"{excerpt(fields['resolution'])}"
+        )
     origin = _origin(fields["origin"], p)
     negate = _negate(fields["negate"], p)
     occ_t = _fraction(fields["occupied_thresh"], p, "occupied_thresh")
@@ -199,7 +213,7 @@ def read_occupancy(path: str | os.PathLike[str]) -> OccupancyGrid:
         )
     mode = str(fields.get("mode", "trinary"))
     if mode not in MODES:
-        raise FloorPlanError(f"{p}: mode: expected one of {', '.join(MODES)}, got {mode!r}")
+        raise FloorPlanError(f"{p}: mode: expected one of {', '.join(MODES)}, got {excerpt(mode)}")
     image = _image_path(fields["image"], p)
     values = _read_image(image, p)
     occupied, free = _classify(values, mode=mode, negate=negate, occ_t=occ_t, free_t=free_t)
@@ -243,6 +257,8 @@ def _parse_yaml(p: Path) -> dict[str, Any]:
         raise InputFileError(f"{p}: expected a UTF-8 YAML map file, got binary data") from err
     try:
         fields = yaml.safe_load(text)
+    except RecursionError as err:
+        raise FloorPlanError(f"{p}: expected map_server YAML, found nesting too deep") from err
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
@@ -258,28 +274,26 @@ def _parse_yaml(p: Path) -> dict[str, Any]:
 
 
 def _number(value: Any, p: Path, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise FloorPlanError(f"{p}: {key}: expected a number, got {value!r}")
-    return float(value)
+    return finite_number(value, f"{p}: {key}", FloorPlanError)
 
 
 def _positive(value: Any, p: Path, key: str) -> float:
     x = _number(value, p, key)
     if x <= 0:
-        raise FloorPlanError(f"{p}: {key}: expected a positive number, got {value!r}")
+        raise FloorPlanError(f"{p}: {key}: expected a positive number, got {excerpt(value)}")
     return x
 
 
 def _fraction(value: Any, p: Path, key: str) -> float:
     x = _number(value, p, key)
     if not 0.0 <= x <= 1.0:
-        raise FloorPlanError(f"{p}: {key}: expected a number in [0, 1], got {value!r}")
+        raise FloorPlanError(f"{p}: {key}: expected a number in [0, 1], got {excerpt(value)}")
     return x
 
 
 def _origin(value: Any, p: Path) -> tuple[float, float, float]:
     if not (isinstance(value, list) and len(value) == 3):
-        raise FloorPlanError(f"{p}: origin: expected [x, y, yaw], got {value!r}")
+        raise FloorPlanError(f"{p}: origin: expected [x, y, yaw], got {excerpt(value)}")
     x, y, yaw = (_number(v, p, "origin") for v in value)
     return (x, y, yaw)
 
@@ -289,16 +303,18 @@ def _negate(value: Any, p: Path) -> bool:
         return bool(value)
     if isinstance(value, str) and value.lower() in ("true", "false"):
         return value.lower() == "true"
-    raise FloorPlanError(f"{p}: negate: expected 0 or 1, got {value!r}")
+    raise FloorPlanError(f"{p}: negate: expected 0 or 1, got {excerpt(value)}")
 
 
 def _image_path(value: Any, p: Path) -> Path:
     if not isinstance(value, str) or not value:
-        raise FloorPlanError(f"{p}: image: expected a file name, got {value!r}")
+        raise FloorPlanError(f"{p}: image: expected a file name, got {excerpt(value)}")
     image = Path(value) if Path(value).is_absolute() else p.parent / value
-    if not image.is_file():
-        raise InputFileError(f"{p}: image: {image} not found")
-    return image
+    try:
+        return check_readable(image, "grid image")
+    except InputFileError as err:
+        missing = not os.path.lexists(image)
+        raise InputFileError(f"{p}: image: {image} not found" if missing else str(err)) from err
 
 
 def _read_image(image: Path, p: Path) -> NDArray[np.float64]:
@@ -309,14 +325,42 @@ def _read_image(image: Path, p: Path) -> NDArray[np.float64]:
             "reading occupancy grids needs Pillow: pip install 'hallsnap[floorplan]'"
         ) from err
     try:
-        with Image.open(image) as im:
-            mode = im.mode
-            pixels = np.asarray(im.convert("RGBA" if "A" in mode else "RGB"), dtype=np.float64)
-    except (UnidentifiedImageError, OSError) as err:
-        raise FloorPlanError(f"{p}: image: {image} is not a readable PGM/PNG image") from err
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # capped below
+            im = Image.open(image)
+        with im:
+            cells = im.size[0] * im.size[1]
+            if cells > MAX_CELLS:
+                raise FloorPlanError(
+                    f"{p}: image: {image} is {im.size[0]} x {im.size[1]} cells; expected at "
+                    f"most {MAX_CELLS:,} (crop it, or use a coarser resolution)"
+                )
+            return _values(im)
+    except FloorPlanError:
+        raise
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError, EOFError) as err:
+        # what Pillow raises for an image it cannot decode (a PGM with a bad header
+        # raises ValueError or SyntaxError)
+        raise FloorPlanError(
+            f"{p}: image: {image} is not a readable PGM/PNG image ({type(err).__name__})"
+        ) from err
+    except Image.DecompressionBombError as err:
+        raise FloorPlanError(f"{p}: image: {image}: {err}") from err
+
+
+def _values(im: Any) -> NDArray[np.float64]:
+    """The pixel values 0-255 (for colour, the mean of the channels) as one 2-D array.
+
+    Converted a channel at a time, in bytes: no float copy of every channel.
+    """
+    mode = im.mode
+    rgb = im.convert("RGBA" if "A" in mode else "RGB")
     if mode in ("L", "P", "1", "I", "I;16"):
-        return pixels[..., 0]
-    return np.asarray(pixels[..., :3].mean(axis=-1), dtype=np.float64)
+        return np.asarray(rgb.getchannel(0), dtype=np.float64)
+    total = np.zeros((im.size[1], im.size[0]), dtype=np.uint16)
+    for band in range(3):
+        total += np.asarray(rgb.getchannel(band), dtype=np.uint16)
+    return total / 3.0
 
 
 def _classify(

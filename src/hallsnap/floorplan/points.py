@@ -26,9 +26,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hallsnap.errors import InputFileError
+from hallsnap.errors import InputFileError, excerpt
 from hallsnap.floorplan.errors import FloorPlanError
 from hallsnap.io.atomic import check_readable, write_atomic
+from hallsnap.io.text import MAX_COORDINATE_M, MAX_JSON_BYTES
 
 __all__ = ["MarkedPoint", "points_to_geojson", "read_points", "write_points_geojson"]
 
@@ -64,7 +65,7 @@ def read_points(path: str | os.PathLike[str]) -> list[MarkedPoint]:
         A missing column, a bad number, a duplicate id, no points; the message names the
         file and the line or feature.
     """
-    p = check_readable(path, "points")
+    p = check_readable(path, "points", max_bytes=MAX_JSON_BYTES)
     try:
         text = p.read_bytes().decode("utf-8-sig")
     except UnicodeDecodeError as err:
@@ -75,6 +76,8 @@ def read_points(path: str | os.PathLike[str]) -> list[MarkedPoint]:
         points = _from_geojson(text) if text.lstrip().startswith("{") else _from_csv(text)
     except FloorPlanError as err:
         raise FloorPlanError(f"{p}: {err}") from err
+    except csv.Error as err:
+        raise FloorPlanError(f"{p}: expected CSV id,x,y: {err}") from err
     if not points:
         raise FloorPlanError(f"{p}: expected at least two points, got none")
     _check_unique(points, p)
@@ -100,6 +103,10 @@ def _from_geojson(text: str) -> list[MarkedPoint]:
         doc = json.loads(text)
     except json.JSONDecodeError as err:
         raise FloorPlanError(f"line {err.lineno}: expected JSON, {err.msg.lower()}") from err
+    except ValueError as err:  # an integer of more digits than Python converts
+        raise FloorPlanError(f"expected JSON: {excerpt(str(err), limit=120)}") from err
+    except RecursionError as err:
+        raise FloorPlanError("expected JSON, found lists or objects nested too deep") from err
     features = doc.get("features") if isinstance(doc, dict) else None
     if not isinstance(features, list):
         raise FloorPlanError("features: expected a GeoJSON FeatureCollection")
@@ -110,18 +117,22 @@ def _from_geojson(text: str) -> list[MarkedPoint]:
             continue
         where = f"features[{k}]"
         props = f.get("properties") or {}
+        if not isinstance(props, dict):
+            raise FloorPlanError(f"{where}.properties: expected an object")
         node_id = props.get("id", f.get("id"))
         coords = geom.get("coordinates")
         if not (isinstance(coords, list) and len(coords) >= 2):
-            raise FloorPlanError(f"{where}.geometry.coordinates: expected [x, y], got {coords!r}")
+            raise FloorPlanError(
+                f"{where}.geometry.coordinates: expected [x, y], got {excerpt(coords)}"
+            )
         kind = str(props.get("kind", ""))
         out.append(MarkedPoint(_text_id(node_id, where), *_xy(coords[0], coords[1], where), kind))
     return out
 
 
 def _text_id(value: Any, where: str) -> str:
-    if value is None or isinstance(value, bool) or str(value).strip() == "":
-        raise FloorPlanError(f"{where}: expected a non-empty id, got {value!r}")
+    if not isinstance(value, str | int) or isinstance(value, bool) or str(value).strip() == "":
+        raise FloorPlanError(f"{where}: expected a non-empty id, got {excerpt(value)}")
     return str(value).strip()
 
 
@@ -130,10 +141,13 @@ def _xy(x: Any, y: Any, where: str) -> tuple[float, float]:
     for name, value in (("x", x), ("y", y)):
         try:
             v = float(value)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             v = math.nan
-        if isinstance(value, bool) or not math.isfinite(v):
-            raise FloorPlanError(f"{where}: {name}: expected a finite number, got {value!r}")
+        if isinstance(value, bool) or not math.isfinite(v) or abs(v) > MAX_COORDINATE_M:
+            raise FloorPlanError(
+                f"{where}: {name}: expected a finite number of at most {MAX_COORDINATE_M:g} m, "
+                f"got {excerpt(value)}"
+            )
         out.append(v)
     return out[0], out[1]
 
@@ -164,4 +178,5 @@ def points_to_geojson(points: Sequence[MarkedPoint]) -> dict[str, Any]:
 
 def write_points_geojson(path: str | os.PathLike[str], points: Sequence[MarkedPoint]) -> None:
     """Write the points as GeoJSON (readable by :func:`read_points`)."""
-    write_atomic(path, (json.dumps(points_to_geojson(points), indent=1) + "\n").encode())
+    text = json.dumps(points_to_geojson(points), indent=1, allow_nan=False)
+    write_atomic(path, (text + "\n").encode())

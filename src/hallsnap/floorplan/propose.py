@@ -123,7 +123,9 @@ def propose_points(
     res = grid.resolution_m
     free = grid.free.copy()
     radius = round(smooth_m / res)
-    if radius > 0:
+    if 2 * radius + 1 > max(free.shape):  # no disk that wide fits: the opening leaves nothing
+        free = np.zeros_like(free)
+    elif radius > 0:
         free = ndimage.binary_opening(free, structure=disk(radius))  # type: ignore[no-untyped-call]
     free = _fill_holes(free, round(hole_m2 / res**2))
     if not free.any():

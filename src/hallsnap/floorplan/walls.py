@@ -15,19 +15,19 @@ Examples
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.errors import InputFileError
+from hallsnap.errors import excerpt
 from hallsnap.floorplan.errors import FloorPlanError
 from hallsnap.geometry import nearest_on_segments
-from hallsnap.io.atomic import check_readable
+from hallsnap.io.text import MAX_COORDINATE_M, read_json
 
 __all__ = ["Walls", "read_walls"]
 
@@ -88,13 +88,8 @@ def read_walls(path: str | os.PathLike[str]) -> Walls:
     >>> read_walls(f).segments.shape
     (2, 2, 2)
     """
-    p = check_readable(path, "walls")
-    try:
-        doc = json.loads(p.read_bytes().decode("utf-8-sig"))
-    except UnicodeDecodeError as err:
-        raise InputFileError(f"{p}: expected UTF-8 GeoJSON walls, got binary data") from err
-    except json.JSONDecodeError as err:
-        raise FloorPlanError(f"{p} line {err.lineno}: expected JSON, {err.msg.lower()}") from err
+    p = Path(path)
+    doc = read_json(p, "GeoJSON walls", FloorPlanError)
     try:
         return _from_geojson(doc)
     except FloorPlanError as err:
@@ -112,7 +107,8 @@ def _from_geojson(doc: Any) -> Walls:
         if not isinstance(geom, dict) or geom.get("type") not in KINDS:
             kind = geom.get("type") if isinstance(geom, dict) else None
             raise FloorPlanError(
-                f"features[{k}].geometry: expected a LineString or Polygon wall, got {kind!r}"
+                f"features[{k}].geometry: expected a LineString or Polygon wall, got "
+                f"{excerpt(kind)}"
             )
         kind = geom["type"]
         coords = geom.get("coordinates")
@@ -134,17 +130,19 @@ def _from_geojson(doc: Any) -> Walls:
 
 def _list(value: Any, where: str) -> list[Any]:
     if not isinstance(value, list):
-        raise FloorPlanError(f"{where}: expected a list, got {value!r}")
+        raise FloorPlanError(f"{where}: expected a list, got {excerpt(value)}")
     return value
 
 
 def _positions(value: Any, where: str, least: int) -> FloatArray:
     try:
         xy = np.array([c[:2] for c in _list(value, where)], dtype=np.float64)
-    except (TypeError, ValueError, IndexError) as err:
+    except (TypeError, ValueError, IndexError, KeyError, OverflowError) as err:
         raise FloorPlanError(f"{where}: expected [x, y] positions") from err
     if xy.ndim != 2 or xy.shape[0] < least or xy.shape[1] != 2 or not np.isfinite(xy).all():
         raise FloorPlanError(f"{where}: expected at least {least} finite [x, y] positions")
+    if np.abs(xy).max() > MAX_COORDINATE_M:
+        raise FloorPlanError(f"{where}: expected coordinates of at most {MAX_COORDINATE_M:g} m")
     return xy
 
 

@@ -22,7 +22,9 @@
   ``hallsnap evaluate``.
 
 Writers never leave a half-written file: they write to a temporary name beside the
-target and rename it when done (:mod:`hallsnap.io.atomic`).
+target and rename it when done (:mod:`hallsnap.io.atomic`).  A run's folder of outputs is
+published all at once, touching only the files hallsnap wrote there
+(:mod:`hallsnap.io.publish`; the file system primitives in :mod:`hallsnap.io.fsutil`).
 """
 
 from __future__ import annotations

@@ -42,6 +42,7 @@ import gzip
 import logging
 import math
 import os
+import zlib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from enum import Enum
@@ -50,9 +51,10 @@ from typing import TextIO
 
 import numpy as np
 
-from hallsnap.errors import InputFileError, OdometryError
+from hallsnap.errors import InputFileError, OdometryError, excerpt
 from hallsnap.io.atomic import check_readable
 from hallsnap.io.poses import MAX_JITTER_S, Poses, repair_jitter
+from hallsnap.io.text import MAX_LINE_CHARS
 from hallsnap.odometry import Odometry
 
 __all__ = ["CarmenMessage", "read_odometry_carmen", "read_poses_carmen"]
@@ -189,11 +191,34 @@ def _too_few(p: Path, kind: CarmenMessage | None, count: int, names: set[str]) -
     return OdometryError(f"{p}: expected at least 2 {kind.value} lines, got {count}")
 
 
+MAX_EXPANSION = 100
+"""A compressed log may expand to at most this many times its size (at least
+:data:`MIN_EXPANDED_CHARS`): the real logs expand 4 to 10 times; a decompression bomb,
+a million times."""
+MIN_EXPANDED_CHARS = 64 << 20
+
+
 def _numbered(p: Path, f: TextIO) -> Iterator[tuple[int, str]]:
-    """The lines of ``f`` with their numbers; decompression errors name the line reached."""
-    number = 0
+    """The lines of ``f`` with their numbers; decompression errors name the line reached.
+
+    A line longer than :data:`~hallsnap.io.text.MAX_LINE_CHARS`, or a compressed log
+    expanding more than :data:`MAX_EXPANSION` times, is refused as it is reached.
+    """
+    number, read = 0, 0
+    budget = max(MIN_EXPANDED_CHARS, MAX_EXPANSION * p.stat().st_size)
     try:
-        for number, line in enumerate(f, start=1):
+        for number, line in enumerate(iter(lambda: f.readline(MAX_LINE_CHARS + 1), ""), 1):
+            read += len(line)
+            if len(line) > MAX_LINE_CHARS:
+                raise InputFileError(
+                    f"{p} line {number}: longer than {MAX_LINE_CHARS:,} characters; expected "
+                    "CARMEN messages (corrupt?)"
+                )
+            if read > budget:
+                raise InputFileError(
+                    f"{p}: expands to more than {MAX_EXPANSION} times its size by line "
+                    f"{number}; expected a compressed text log (a decompression bomb?)"
+                )
             if "\0" in line:
                 raise InputFileError(
                     f"{p} line {number}: expected a text CARMEN log, got binary data"
@@ -201,7 +226,7 @@ def _numbered(p: Path, f: TextIO) -> Iterator[tuple[int, str]]:
             yield number, line
     except InputFileError:
         raise
-    except (OSError, EOFError) as err:
+    except (OSError, EOFError, zlib.error, ValueError) as err:
         raise InputFileError(
             f"{p}: cannot decompress after line {number}: {err} (truncated or corrupt?)"
         ) from err
@@ -237,7 +262,8 @@ def _number(p: Path, number: int, kind: str, field: str, text: str) -> float:
         value = math.nan
     if not math.isfinite(value):
         raise OdometryError(
-            f"{p} line {number}: {kind} field {field}: expected a finite number, got {text!r}"
+            f"{p} line {number}: {kind} field {field}: expected a finite number, got "
+            f"{excerpt(text)}"
         )
     return value
 
@@ -250,7 +276,7 @@ def _count(p: Path, number: int, kind: str, field: str, text: str) -> int:
     if value < 0:
         raise OdometryError(
             f"{p} line {number}: {kind} field {field}: expected a count (a whole number "
-            f"0 or more), got {text!r}"
+            f"0 or more), got {excerpt(text)}"
         )
     return value
 

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.errors import InputFileError
+from hallsnap.errors import InputFileError, excerpt
 from hallsnap.evaluate import Evaluation
 from hallsnap.io.atomic import check_readable, open_atomic
 from hallsnap.io.textfmt import format_csv
@@ -49,7 +49,9 @@ OLD_KEYS = {"dead reckoning": "dead_reckoning"}
 ROWS_PER_CHUNK = 1 << 15
 
 
-def evaluation_dict(found: Mapping[str, Evaluation]) -> dict[str, dict[str, float | int]]:
+def evaluation_dict(
+    found: Mapping[str, Evaluation],
+) -> dict[str, dict[str, float | int | None]]:
     """The ``evaluation.json`` document: each evaluation's figures under its name."""
     return {name: ev.as_dict() for name, ev in found.items()}
 
@@ -73,8 +75,10 @@ def read_evaluation_json(path: str | os.PathLike[str]) -> dict[str, Any]:
     p = check_readable(path, "evaluation")
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise InputFileError(f"{p}: expected hallsnap's evaluation.json: {err}") from err
+    except (UnicodeDecodeError, ValueError, RecursionError) as err:
+        raise InputFileError(
+            f"{p}: expected hallsnap's evaluation.json: {excerpt(str(err), limit=120)}"
+        ) from err
     if not isinstance(doc, dict):
         raise InputFileError(f"{p}: expected a JSON object, got {type(doc).__name__}")
     return {str(OLD_KEYS.get(k, k)): v for k, v in doc.items()}

@@ -29,10 +29,12 @@ import bz2
 import gzip
 import os
 import re
+import zlib
 from enum import Enum
 from pathlib import Path
 
 from hallsnap.errors import InputFileError, OdometryError
+from hallsnap.io.atomic import check_readable
 from hallsnap.io.carmen import BZIP2_MAGIC, GZIP_MAGIC, read_poses_carmen
 from hallsnap.io.odometry_csv import read_odometry_csv
 from hallsnap.io.poses import Poses
@@ -89,10 +91,11 @@ def detect_format(path: str | os.PathLike[str]) -> OdometryFormat:
         formats.
     """
     p = Path(path)
-    if not p.exists():
+    if not _lexists(p):
         raise InputFileError(f"{p}: odometry file not found")
     if p.is_dir() or p.name == "metadata.yaml":
         return OdometryFormat.ROSBAG
+    check_readable(p, "odometry")  # not a FIFO or device: sniffing one would block
     name = p.name.lower()
     inner = Path(name.removesuffix(".gz").removesuffix(".bz2"))
     known = EXTENSIONS.get(inner.suffix)
@@ -223,5 +226,12 @@ def _decompressed_head(p: Path, head: bytes) -> bytes:
     try:
         with opener(p, "rb") as f:
             return bytes(f.read(SNIFF_BYTES))
-    except (OSError, EOFError):
+    except (OSError, EOFError, zlib.error, ValueError):
         return b""
+
+
+def _lexists(p: Path) -> bool:
+    try:
+        return os.path.lexists(p)
+    except (OSError, ValueError):
+        return False

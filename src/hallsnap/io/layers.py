@@ -52,7 +52,7 @@ def write_path_layers(files: OutputSet, match: PathMatch, placement: Placement) 
     """Stage ``<layer>.geojson`` for every layer of the snap's path; return the names."""
     layers = geojson_layers(path_geojson(match), placement)
     for name, doc in layers.items():
-        files.path(f"{name}.geojson").write_text(json.dumps(doc) + "\n")
+        files.path(f"{name}.geojson").write_text(json.dumps(doc, allow_nan=False) + "\n")
     return [f"{name}.geojson" for name in layers]
 
 

@@ -40,10 +40,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.errors import InputFileError, MapError
+from hallsnap.errors import InputFileError, MapError, excerpt
 from hallsnap.io.atomic import check_readable, write_atomic
 from hallsnap.io.gis import LOCAL_CRS_WKT, Placement, check_map_crs
 from hallsnap.io.linework import Line, NamedPoint, map_from_lines
+from hallsnap.io.text import MAX_JSON_BYTES, finite_number
 from hallsnap.map import HallwayMap
 
 __all__ = [
@@ -83,7 +84,7 @@ def read_map(path: str | os.PathLike[str]) -> HallwayMap:
         A floor plan given as a map (a ROS ``map_server`` YAML, an image) is refused with
         the commands that make a hallway map from it.
     """
-    p = check_readable(path, "map")
+    p = check_readable(path, "map", max_bytes=MAX_JSON_BYTES)
     data = p.read_bytes()
     if data.startswith(SQLITE_MAGIC):
         from hallsnap.io.geopackage import read_map_gpkg
@@ -103,6 +104,10 @@ def read_map(path: str | os.PathLike[str]) -> HallwayMap:
                 )
             ) from err
         raise MapError(f"{p} line {err.lineno}: expected JSON, {err.msg.lower()}") from err
+    except ValueError as err:  # an integer of more digits than Python converts
+        raise MapError(f"{p}: expected JSON: {excerpt(str(err), limit=120)}") from err
+    except RecursionError as err:
+        raise MapError(f"{p}: expected JSON, found lists or objects nested too deep") from err
     try:
         if isinstance(doc, dict) and doc.get("type") == "FeatureCollection":
             return _from_geojson(doc, default_name=p.stem)
@@ -116,15 +121,15 @@ def _from_native(doc: Any, *, default_name: str) -> HallwayMap:
         raise MapError(f"expected a JSON object, got {type(doc).__name__}")
     fmt = doc.get("format", FORMAT)
     if fmt != FORMAT:
-        raise MapError(f"format: expected {FORMAT!r}, got {fmt!r}")
+        raise MapError(f"format: expected {FORMAT!r}, got {excerpt(fmt)}")
     units = doc.get("units", "m")
     if units != "m":
-        raise MapError(f"units: expected 'm', got {units!r}")
+        raise MapError(f"units: expected 'm', got {excerpt(units)}")
     points = _field_list(doc, "intersections")
     halls = _field_list(doc, "hallways")
     rows = [_point(p, k) for k, p in enumerate(points)]
     pairs = [_pair(h, k) for k, h in enumerate(halls)]
-    return HallwayMap.from_records(rows, pairs, name=str(doc.get("name", default_name)))
+    return HallwayMap.from_records(rows, pairs, name=_name(doc.get("name", default_name)))
 
 
 def _field_list(doc: dict[str, Any], key: str) -> list[Any]:
@@ -139,7 +144,7 @@ def _field_list(doc: dict[str, Any], key: str) -> list[Any]:
 def _point(p: Any, k: int) -> tuple[str, float, float]:
     where = f"intersections[{k}]"
     if not isinstance(p, dict):
-        raise MapError(f"{where}: expected an object with id, x, y, got {p!r}")
+        raise MapError(f"{where}: expected an object with id, x, y, got {excerpt(p)}")
     for key in ("id", "x", "y"):
         if key not in p:
             raise MapError(f"{where}: missing {key!r}")
@@ -149,22 +154,18 @@ def _point(p: Any, k: int) -> tuple[str, float, float]:
 
 def _pair(h: Any, k: int) -> tuple[str, str]:
     if not (isinstance(h, list) and len(h) == 2):
-        raise MapError(f"hallways[{k}]: expected a pair of ids, got {h!r}")
+        raise MapError(f"hallways[{k}]: expected a pair of ids, got {excerpt(h)}")
     return _id(h[0], f"hallways[{k}][0]"), _id(h[1], f"hallways[{k}][1]")
 
 
 def _id(value: Any, where: str) -> str:
     if isinstance(value, bool) or not isinstance(value, str | int):
-        raise MapError(f"{where}: expected a string or integer id, got {value!r}")
+        raise MapError(f"{where}: expected a string or integer id, got {excerpt(value)}")
     return str(value)
 
 
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise MapError(f"{where}: expected a number, got {value!r}")
-    if not np.isfinite(value):
-        raise MapError(f"{where}: expected a finite number, got {value!r}")
-    return float(value)
+    return finite_number(value, where, MapError)
 
 
 def read_map_placement(path: str | os.PathLike[str]) -> Placement:
@@ -185,7 +186,7 @@ def read_map_placement(path: str | os.PathLike[str]) -> Placement:
         return read_placement_gpkg(p)
     try:
         doc = json.loads(data.decode("utf-8-sig"))
-    except (UnicodeDecodeError, json.JSONDecodeError):
+    except (UnicodeDecodeError, ValueError, RecursionError):  # read_map says what is wrong
         return Placement.local()
     return _geojson_placement(doc, str(p))
 
@@ -193,7 +194,8 @@ def read_map_placement(path: str | os.PathLike[str]) -> Placement:
 def _geojson_placement(doc: Any, where: str) -> Placement:
     """The placement of a GeoJSON document's ``crs``; ``where`` (may be empty) names it."""
     crs = doc.get("crs") if isinstance(doc, dict) else None
-    name = (crs.get("properties") or {}).get("name") if isinstance(crs, dict) else None
+    props = crs.get("properties") if isinstance(crs, dict) else None
+    name = props.get("name") if isinstance(props, dict) else None
     if name is None:
         return Placement.local()
     return check_map_crs(str(name), f"{where}: crs" if where else "crs")
@@ -210,8 +212,20 @@ def _from_geojson(doc: dict[str, Any], *, default_name: str) -> HallwayMap:
             points.append(_geo_point(f, k))
         else:
             lines += _geo_lines(f, k, kind)
-    name = (doc.get("properties") or {}).get("name", doc.get("name", default_name))
-    return map_from_lines(points, lines, name=str(name))
+    props = doc.get("properties") or {}
+    if not isinstance(props, dict):
+        raise MapError(f"properties: expected an object, got {type(props).__name__}")
+    name = props.get("name", doc.get("name", default_name))
+    return map_from_lines(points, lines, name=_name(name))
+
+
+def _name(value: Any) -> str:
+    """A map's name: a string (anything else, such as a number, as its JSON text)."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return str(value)
+    raise MapError(f"name: expected a string, got {excerpt(value)}")
 
 
 def _geometry_type(f: Any, k: int) -> str:
@@ -239,7 +253,7 @@ def _geo_point(f: dict[str, Any], k: int) -> NamedPoint:
         raise MapError(f"{where}: a Point needs an 'id' property")
     coords = f["geometry"].get("coordinates")
     if not (isinstance(coords, list) and len(coords) >= 2):
-        raise MapError(f"{where}.geometry.coordinates: expected [x, y], got {coords!r}")
+        raise MapError(f"{where}.geometry.coordinates: expected [x, y], got {excerpt(coords)}")
     return NamedPoint(
         where,
         _id(node_id, f"{where}.properties.id"),
@@ -272,7 +286,7 @@ def _positions(coords: Any, where: str) -> NDArray[np.float64]:
     out = np.empty((len(coords), 2))
     for k, c in enumerate(coords):
         if not (isinstance(c, list) and len(c) >= 2):
-            raise MapError(f"{where}.geometry.coordinates[{k}]: expected [x, y], got {c!r}")
+            raise MapError(f"{where}.geometry.coordinates[{k}]: expected [x, y], got {excerpt(c)}")
         out[k] = (
             _number(c[0], f"{where}.geometry.coordinates[{k}][0]"),
             _number(c[1], f"{where}.geometry.coordinates[{k}][1]"),
@@ -329,12 +343,12 @@ def map_to_geojson(hmap: HallwayMap) -> dict[str, Any]:
 
 def write_map_json(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
     """Write ``hmap`` as hallsnap JSON."""
-    write_atomic(path, (json.dumps(map_to_json(hmap), indent=1) + "\n").encode())
+    write_atomic(path, (json.dumps(map_to_json(hmap), indent=1, allow_nan=False) + "\n").encode())
 
 
 def write_map_geojson(path: str | os.PathLike[str], hmap: HallwayMap) -> None:
     """Write ``hmap`` as GeoJSON."""
-    write_atomic(path, (json.dumps(map_to_geojson(hmap)) + "\n").encode())
+    write_atomic(path, (json.dumps(map_to_geojson(hmap), allow_nan=False) + "\n").encode())
 
 
 def write_map(path: str | os.PathLike[str], hmap: HallwayMap) -> None:

@@ -35,6 +35,7 @@ from hallsnap.odometry import Odometry
 __all__ = ["MAX_JITTER_S", "Poses", "repair_jitter", "yaw_of_quaternion"]
 
 FloatArray = NDArray[np.float64]
+MAX_M = 1e8  # positions beyond are no positions (hallsnap.io.text.MAX_COORDINATE_M)
 
 MAX_JITTER_S = 1.0
 """Default bound on a repairable step back in time (s).
@@ -70,6 +71,12 @@ class Poses:
         if len({a.shape for a in arrays}) != 1 or arrays[0].ndim != 1:
             shapes = ", ".join(str(a.shape) for a in arrays)
             raise OdometryError(f"expected t, x, y, theta of one 1-D shape, got {shapes}")
+        for name, a in zip("xy", arrays[1:3], strict=True):
+            largest = float(np.nanmax(np.abs(a), initial=0.0))
+            if largest > MAX_M:
+                raise OdometryError(
+                    f"{name}: expected positions within {MAX_M:g} m, got up to {largest:.3g}"
+                )
         for name, a in zip(("t", "x", "y", "theta"), arrays, strict=True):
             a.setflags(write=False)
             object.__setattr__(self, name, a)
@@ -183,5 +190,7 @@ def yaw_of_quaternion(qx: ArrayLike, qy: ArrayLike, qz: ArrayLike, qw: ArrayLike
     >>> float(yaw_of_quaternion(0.0, 0.0, 2.0, 2.0).round(4))
     1.5708
     """
-    x, y, z, w = (np.asarray(a, dtype=np.float64) for a in (qx, qy, qz, qw))
+    q = np.stack(np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (qx, qy, qz, qw))))
+    scale = np.max(np.abs(q), axis=0)
+    x, y, z, w = q / np.where(scale > 0, scale, 1.0)  # no overflow squaring huge components
     return np.asarray(np.arctan2(2 * (w * z + x * y), w * w + x * x - y * y - z * z))

@@ -19,7 +19,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import pathlib
 from collections.abc import Sequence
@@ -28,9 +27,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.errors import InputFileError, OdometryError
+from hallsnap.errors import InputFileError, OdometryError, excerpt
 from hallsnap.io.atomic import check_readable, open_atomic
 from hallsnap.io.gis import Placement
+from hallsnap.io.text import MAX_LINE_CHARS, check_not_binary, read_json
 from hallsnap.io.textfmt import write_csv
 from hallsnap.map import HallwayMap
 from hallsnap.noise import noise_of
@@ -158,12 +158,16 @@ def read_path_csv(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], ..
     Other columns are ignored; empty and ``nan`` positions are NaN (no position).
     """
     p = check_readable(path, "path")
+    with p.open("rb") as f:
+        check_not_binary(p, f.read(65536), "a text CSV path")
     with p.open("r", encoding="utf-8-sig", errors="replace") as f:
-        header = f.readline()
+        header = f.readline(MAX_LINE_CHARS)
     names = [h.strip().lower() for h in header.split(",")]
     missing = [c for c in ("t", "x", "y", "theta") if c not in names]
     if missing:
-        raise OdometryError(f"{p} line 1: expected columns t,x,y,theta, found {header.strip()}")
+        raise OdometryError(
+            f"{p} line 1: expected columns t,x,y,theta, found {excerpt(header.strip())}"
+        )
     usecols = [names.index(c) for c in ("t", "x", "y", "theta")]
     try:
         data = np.loadtxt(
@@ -174,8 +178,17 @@ def read_path_csv(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], ..
             usecols=usecols,
             converters=lambda s: float(s.strip() or "nan"),
         )
-    except ValueError as err:
-        raise OdometryError(f"{p}: expected numbers in columns t,x,y,theta: {err}") from err
+    except (ValueError, UnicodeDecodeError) as err:
+        raise OdometryError(
+            f"{p}: expected numbers in columns t,x,y,theta: {excerpt(str(err), limit=200)}"
+        ) from err
+    if data.shape[0] == 0:
+        raise OdometryError(f"{p}: expected poses after the header, got none")
+    if not np.isfinite(data[:, 0]).all():
+        row = int(np.argmax(~np.isfinite(data[:, 0])))
+        raise OdometryError(f"{p}: row {row + 1}: column t: expected a finite time")
+    if np.isinf(data[:, 1:]).any():
+        raise OdometryError(f"{p}: expected finite positions (or empty / nan), found inf")
     return tuple(np.ascontiguousarray(c) for c in data.T)
 
 
@@ -214,14 +227,14 @@ def _vertices(
     a file of their own.  Coordinates placed in the world are taken back to the map
     frame by the file's ``placement`` (:mod:`hallsnap.io.gis`).
     """
+    doc = read_json(geo, "path GeoJSON")
     try:
-        doc = json.loads(geo.read_text(encoding="utf-8"))
         lines = [f for f in doc["features"] if f["geometry"]["type"] == "LineString"]
         line = next(f for f in lines if f["properties"].get("kind", "path") == "path")
         xy = np.asarray(line["geometry"]["coordinates"], dtype=np.float64).reshape(-1, 2)
         vt = np.asarray(line["properties"]["times"], dtype=np.float64)
         away = _spans(lines)
-    except (ValueError, KeyError, TypeError, AttributeError, StopIteration) as err:
+    except _MALFORMED as err:
         raise InputFileError(
             f"{geo}: expected hallsnap's path.geojson (a LineString with 'times')"
         ) from err
@@ -232,15 +245,28 @@ def _vertices(
         raise InputFileError(
             f"{geo}: expected one time per vertex, got {vt.size} for {xy.shape[0]}"
         )
+    if not (np.isfinite(xy).all() and np.isfinite(vt).all() and np.all(np.diff(vt) >= 0)):
+        raise InputFileError(f"{geo}: expected finite vertices and times that never go back")
     return xy, vt, away
+
+
+_MALFORMED = (
+    ValueError,
+    KeyError,
+    TypeError,
+    AttributeError,
+    StopIteration,
+    IndexError,
+    OverflowError,
+)  # what reading fields of a JSON document of the wrong shape raises
 
 
 def _excursion_spans(geo: pathlib.Path) -> list[tuple[float, float]]:
     """The time spans of the excursions in hallsnap's ``excursions.geojson``."""
+    doc = read_json(geo, "excursions GeoJSON")
     try:
-        doc = json.loads(geo.read_text(encoding="utf-8"))
         return _spans(doc["features"])
-    except (ValueError, KeyError, TypeError, AttributeError) as err:
+    except _MALFORMED as err:
         raise InputFileError(
             f"{geo}: expected hallsnap's excursions.geojson (with t_start, t_end)"
         ) from err

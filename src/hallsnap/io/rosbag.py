@@ -29,6 +29,7 @@ when.  Header stamps that jitter backwards a little are repaired
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from collections.abc import Iterator
@@ -39,7 +40,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hallsnap.errors import InputFileError, MissingExtraError, OdometryError
+from hallsnap.errors import HallsnapError, InputFileError, MissingExtraError, OdometryError
+from hallsnap.io.atomic import check_readable
 from hallsnap.io.poses import MAX_JITTER_S, Poses, repair_jitter, yaw_of_quaternion
 from hallsnap.io.ros_messages import Transforms, compose_chain, integrate_twist
 from hallsnap.odometry import Odometry
@@ -143,6 +145,8 @@ def _bag_path(path: str | os.PathLike[str]) -> Path:
     p = Path(path)
     if not p.exists():
         raise InputFileError(f"{p}: ROS bag not found")
+    if not p.is_dir():
+        check_readable(p, "ROS bag")  # not a FIFO or a device
     if p.name == "metadata.yaml":
         return p.parent
     if p.is_dir() and not (p / "metadata.yaml").is_file():
@@ -167,12 +171,32 @@ def _open(p: Path) -> Iterator[AnyReader]:
         reader.open()
     except errors as err:
         raise InputFileError(f"{p}: cannot read as a ROS bag: {err}") from err
+    except HallsnapError:
+        raise
+    except Exception as err:  # see _corrupt
+        raise _corrupt(p, err) from err
     try:
         yield reader
     except errors as err:
         raise InputFileError(f"{p}: cannot read the ROS bag: {err}") from err
+    except HallsnapError:
+        raise
+    except Exception as err:  # see _corrupt
+        raise _corrupt(p, err) from err
     finally:
-        reader.close()
+        with contextlib.suppress(Exception):
+            reader.close()
+
+
+def _corrupt(p: Path, err: Exception) -> InputFileError:
+    """What rosbags raised on a corrupt bag, as a clean error.
+
+    On damaged bytes rosbags lets through whatever its parsers hit (sqlite's
+    CorruptError, UnicodeDecodeError, AssertionError, struct.error, KeyError, and a
+    MemoryError where a damaged length asks for exabytes), so everything but hallsnap's
+    own errors is taken as a corrupt bag.
+    """
+    return InputFileError(f"{p}: cannot read the ROS bag ({type(err).__name__}: {err}); corrupt?")
 
 
 def _choose(

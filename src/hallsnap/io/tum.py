@@ -207,7 +207,7 @@ def _check_values(p: Path, data: NDArray[np.float64], lines: list[tuple[int, str
             f"{p} line {lines[row][0]}: column {COLUMNS[col]}: expected a finite number, "
             f"got {data[row, col]}"
         )
-    norm = np.linalg.norm(data[:, 4:8], axis=1)
+    norm = np.max(np.abs(data[:, 4:8]), axis=1)
     if (norm < 1e-9).any():
         row = int(np.argmax(norm < 1e-9))
         raise OdometryError(
@@ -217,7 +217,8 @@ def _check_values(p: Path, data: NDArray[np.float64], lines: list[tuple[int, str
 
 def _warn_if_tilted(p: Path, quaternions: NDArray[np.float64]) -> None:
     """Warn when the body z axis is mostly far from upright: the yaw is then no heading."""
-    qx, qy = (quaternions[:, :2] / np.linalg.norm(quaternions, axis=1, keepdims=True)).T
+    q = quaternions / np.max(np.abs(quaternions), axis=1, keepdims=True)
+    qx, qy = (q[:, :2] / np.linalg.norm(q, axis=1, keepdims=True)).T
     cos_tilt = 1 - 2 * (qx**2 + qy**2)  # z component of the body's z axis
     tilt = float(np.degrees(np.arccos(np.clip(np.median(cos_tilt), -1, 1))))
     if tilt > MAX_TILT_DEG:
