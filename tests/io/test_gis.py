@@ -345,3 +345,96 @@ def test_a_layer_of_mixed_geometry_types_is_split() -> None:
     layers = geojson_layers(collection, Placement.local())
     assert sorted(layers) == ["marks_linestring", "marks_point"]
     assert layers["marks_linestring"]["features"][0]["geometry"]["coordinates"] == [[0, 0], [1, 0]]
+
+
+def test_a_qgis_geopackage_with_its_layer_styles_table_reads_as_a_map(tmp_path: Path) -> None:
+    gpkg = qgis_layers(tmp_path, "EPSG:25832")
+    styles = np.array(["<qgis/>"], dtype=object)  # QGIS saves layer styles in the file
+    pyogrio.raw.write(
+        gpkg, None, field_data=[styles], fields=["styleQML"], layer="layer_styles", driver="GPKG"
+    )
+    (tmp_path / "plain").mkdir()
+    assert read_map(gpkg).ids == read_map(qgis_layers(tmp_path / "plain", "EPSG:25832")).ids
+    assert read_map_placement(gpkg).kind is PlacementKind.PROJECTED
+
+
+def test_an_sqlite_file_without_geometries_is_not_a_map(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import sqlite3
+
+    db = tmp_path / "bag.db3"  # a ROS 2 bag given as the map, say
+    with sqlite3.connect(db) as connection:
+        connection.execute("create table messages (id integer, data blob)")
+    assert main(["map", "check", str(db)]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"error: {db}: expected a GeoPackage of hallway lines, got no layer with "
+        "geometries (tables: messages)\n"
+    )
+
+
+def test_a_geopackage_feature_without_a_geometry_is_named(tmp_path: Path) -> None:
+    gpkg = tmp_path / "floor.gpkg"
+    lines = np.array([shapely.linestrings([[0.0, 0.0], [10.0, 0.0]]), None], dtype=object)
+    pyogrio.raw.write(
+        gpkg,
+        shapely.to_wkb(lines),
+        field_data=[],
+        fields=[],
+        layer="hallways",
+        driver="GPKG",
+        geometry_type="LineString",
+        crs="EPSG:25832",
+    )
+    with pytest.raises(MapError, match=r"floor.gpkg layer hallways feature 1: no geometry"):
+        read_map(gpkg)
+
+
+def test_geopackage_line_ends_left_blank_name_no_point(tmp_path: Path) -> None:
+    gpkg = tmp_path / "floor.gpkg"
+    lines = [
+        shapely.linestrings([[0.0, 0.0], [10.0, 0.0]]),
+        shapely.linestrings([[10.0, 0.0], [10.0, 8.0]]),
+    ]
+    blank = np.array([False, True])  # integer ids, the second line's left blank
+    pyogrio.raw.write(
+        gpkg,
+        shapely.to_wkb(np.array(lines, dtype=object)),
+        field_data=[np.array([7, 0]), np.array([8, 0])],
+        fields=["from", "to"],
+        field_mask=[blank, blank],
+        layer="hallways",
+        driver="GPKG",
+        geometry_type="LineString",
+        crs="EPSG:25832",
+    )
+    pyogrio.raw.write(
+        gpkg,
+        shapely.to_wkb(shapely.points(np.array([[0.0, 0.0], [10.0, 0.0]]))),
+        field_data=[np.array([7, 8])],
+        fields=["id"],
+        layer="points",
+        driver="GPKG",
+        geometry_type="Point",
+        crs="EPSG:25832",
+    )
+    hmap = read_map(gpkg)
+    assert [(hmap.ids[a], hmap.ids[b]) for a, b in hmap.hallways.tolist()] == [
+        ("7", "8"),
+        ("8", "n1"),
+    ]
+
+
+def test_a_map_in_degrees_is_refused_in_one_plain_line(tmp_path: Path) -> None:
+    line = {"type": "LineString", "coordinates": [[8.0, 50.0], [8.001, 50.0]]}
+    doc = {
+        "type": "FeatureCollection",
+        "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:OGC:1.3:CRS84"}},
+        "features": [{"type": "Feature", "properties": {}, "geometry": line}],
+    }
+    p = tmp_path / "m.geojson"
+    p.write_text(json.dumps(doc))
+    with pytest.raises(MapError) as refused:
+        read_map(p)
+    assert str(refused.value).startswith(f"{p}: crs: coordinates in longitude and latitude")
