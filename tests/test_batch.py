@@ -27,7 +27,7 @@ from hallsnap.batch import (
 )
 from hallsnap.errors import BatchError
 from hallsnap.io import write_odometry_csv
-from hallsnap.io.atomic import OutputSet
+from hallsnap.io.atomic import MANIFEST_NAME, OutputSet
 from hallsnap.io.formats import read_odometry
 from hallsnap.parallel import process_pool
 from hallsnap.search import Start
@@ -204,7 +204,8 @@ def test_a_failed_log_leaves_no_marker_so_resume_runs_it_again(
     (row,) = run_batch(logs[:1], _writing_task, out)
     assert str(row["status"]).startswith("error: ")
     assert not (out / "a" / MARKER).exists()
-    assert [p.name for p in (out / "a").iterdir()] == ["route.txt"]  # no temporaries
+    left = sorted(p.name for p in (out / "a").iterdir())
+    assert left == sorted(["route.txt", MANIFEST_NAME])  # no temporaries
 
 
 def _dies(log: Log, folder: Path) -> Row:
